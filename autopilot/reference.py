@@ -1,0 +1,125 @@
+"""Height reference h_d(t) with continuous first and second derivatives (spec section 5).
+
+A reference is a list of quintic segments; between and after segments it holds its value.
+Each segment joins position, velocity and acceleration of what came before, so a new
+target commanded mid-manoeuvre (``retarget``) keeps h_d, hdot_d and hddot_d continuous.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+
+class RefPoint(NamedTuple):
+    """Reference height (m), rate (m/s), acceleration (m/s^2)."""
+
+    h_m: float
+    hdot_m_s: float
+    hddot_m_s2: float
+
+
+@dataclass(frozen=True)
+class Quintic:
+    """h(t0 + tau) = sum c_i tau^i on tau in [0, duration_s]."""
+
+    t0_s: float
+    duration_s: float
+    c: tuple[float, float, float, float, float, float]
+
+    @staticmethod
+    def joining(t0_s: float, duration_s: float, start: RefPoint, h1_m: float) -> Quintic:
+        """The quintic from ``start`` (h, hdot, hddot) to rest at ``h1_m`` in ``duration_s``."""
+        if not duration_s > 0.0:
+            raise ValueError(f"duration_s must be > 0, got {duration_s!r}")
+        h0, v0, a0 = start
+        T = duration_s
+        dh = h1_m - h0 - v0 * T - 0.5 * a0 * T * T
+        dv = -v0 - a0 * T
+        da = -a0
+        c3 = (10 * dh - 4 * dv * T + 0.5 * da * T * T) / T**3
+        c4 = (-15 * dh + 7 * dv * T - da * T * T) / T**4
+        c5 = (6 * dh - 3 * dv * T + 0.5 * da * T * T) / T**5
+        return Quintic(t0_s, T, (h0, v0, 0.5 * a0, c3, c4, c5))
+
+    def at(self, t_s: float) -> RefPoint:
+        tau = min(max(t_s - self.t0_s, 0.0), self.duration_s)
+        c0, c1, c2, c3, c4, c5 = self.c
+        h = c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
+        if t_s - self.t0_s >= self.duration_s:
+            return RefPoint(h, 0.0, 0.0)
+        v = c1 + tau * (2 * c2 + tau * (3 * c3 + tau * (4 * c4 + tau * 5 * c5)))
+        a = 2 * c2 + tau * (6 * c3 + tau * (12 * c4 + tau * 20 * c5))
+        return RefPoint(h, v, a)
+
+
+class HeightReference:
+    """Piecewise-quintic height reference (see module doc)."""
+
+    def __init__(self, initial_h_m: float) -> None:
+        if not math.isfinite(initial_h_m):
+            raise ValueError(f"initial_h_m must be finite, got {initial_h_m!r}")
+        self._initial = initial_h_m
+        self._segments: list[Quintic] = []
+
+    @property
+    def target_h_m(self) -> float:
+        """Where the reference comes to rest."""
+        return self._segments[-1].at(math.inf).h_m if self._segments else self._initial
+
+    def at(self, t_s: float) -> RefPoint:
+        for seg in reversed(self._segments):
+            if t_s >= seg.t0_s:
+                return seg.at(t_s)
+        return RefPoint(self._initial, 0.0, 0.0)
+
+    def add_move(self, t0_s: float, h1_m: float, duration_s: float) -> None:
+        """Append a move starting at ``t0_s`` (at or after the last segment's start)."""
+        if self._segments and t0_s < self._segments[-1].t0_s:
+            raise ValueError("moves must be added in time order")
+        if not math.isfinite(h1_m):
+            raise ValueError(f"target height must be finite, got {h1_m!r}")
+        self._segments.append(Quintic.joining(t0_s, duration_s, self.at(t0_s), h1_m))
+
+    def retarget(self, t_s: float, h1_m: float, mean_rate_m_s: float,
+                 min_duration_s: float = 2.0) -> float:
+        """Replace any future plan with a move to ``h1_m`` from ``t_s``; returns its duration.
+
+        The duration is |dh| / mean_rate (at least ``min_duration_s``). Commanding the current
+        target again changes nothing (retries are harmless).
+        """
+        if not (math.isfinite(h1_m) and mean_rate_m_s > 0.0):
+            raise ValueError("need a finite target and a positive rate")
+        if self._segments and self.target_h_m == h1_m and self._segments[-1].t0_s <= t_s:
+            return self._segments[-1].duration_s
+        self._segments = [s for s in self._segments if s.t0_s <= t_s]
+        start = self.at(t_s)
+        duration = max(abs(h1_m - start.h_m) / mean_rate_m_s, min_duration_s)
+        self._segments.append(Quintic.joining(t_s, duration, start, h1_m))
+        del self._segments[:-2]  # only the live segment and its predecessor matter
+        return duration
+
+
+@dataclass(frozen=True)
+class PaperScenario:
+    """Spec section 5: start at 50 m, cruise, quintic descent to 15 m, hold; 708 s."""
+
+    initial_h_m: float = 50.0
+    final_h_m: float = 15.0
+    cruise_s: float = 40.0
+    descent_s: float = 80.0
+    duration_s: float = 708.0
+
+    def __post_init__(self) -> None:
+        for name in ("initial_h_m", "final_h_m", "descent_s", "duration_s"):
+            v = getattr(self, name)
+            if not math.isfinite(v) or v <= 0.0:
+                raise ValueError(f"PaperScenario.{name} must be finite and > 0, got {v!r}")
+        if not math.isfinite(self.cruise_s) or self.cruise_s < 0.0:
+            raise ValueError(f"PaperScenario.cruise_s must be >= 0, got {self.cruise_s!r}")
+
+    def reference(self) -> HeightReference:
+        ref = HeightReference(self.initial_h_m)
+        ref.add_move(self.cruise_s, self.final_h_m, self.descent_s)
+        return ref

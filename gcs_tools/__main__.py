@@ -1,0 +1,39 @@
+"""`gcs`: the ground-side command line (run `gcs --help`)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# Each module registers its own sub-command: register(subparsers) -> None, and sets
+# `func` (args -> exit code) on its parser.
+_COMMAND_MODULES = ("gcs_tools.cli_fly",)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="gcs",
+        description="seaskim ground tools: fly SITL flights, reproduce the paper's experiment, "
+                    "command and watch the autopilot.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in _COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,45 @@
+"""`gcs fly`: one flight in-process (no sockets), printing its summary."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from autopilot.reference import PaperScenario
+from gcs_tools.flight import FlightSpec, fly
+from gcs_tools.options import add_sea_options
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser("fly", help="fly one scenario in-process and print its summary",
+                       description="Fly the paper scenario in one process (plant and controller "
+                                   "joined in memory through the wire's rounding).")
+    add_sea_options(p)
+    p.add_argument("--json", type=Path, help="write the summary as JSON here")
+    p.set_defaults(func=run)
+
+
+def spec_from_args(args: argparse.Namespace) -> FlightSpec:
+    return FlightSpec(controller=args.controller, sea_level=args.sea_state, preset=args.preset,
+                      encounter=args.encounter, seed=args.seed,
+                      scenario=PaperScenario(duration_s=args.duration),
+                      physics_rate_hz=args.physics_rate)
+
+
+def run(args: argparse.Namespace) -> int:
+    spec = spec_from_args(args)
+    result = fly(spec)
+    m = result.metrics()
+    print(f"flight {spec.key()}: {m['outcome']} after {m['sim_time_s']:.1f} s "
+          f"({result.wall_time_s:.2f} s wall, {m['sim_time_s'] / result.wall_time_s:.0f}x "
+          "real time)")
+    print(f"  accuracy (3 % band) {100 * m['accuracy']:.2f} %   RMSE {m['rmse_m']:.4f} m   "
+          f"max |h - h_d| {m['max_error_m']:.4f} m")
+    print(f"  thrust saturated {100 * m['thrust_saturated_frac']:.2f} % of the time, "
+          f"elevator {100 * m['elevator_saturated_frac']:.2f} %")
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(m | {"key": spec.key()}, indent=2))
+    return 0 if m["outcome"] == "completed" else 1

@@ -1,0 +1,209 @@
+"""Longitudinal flight model of the paper's UAV: the one copy of its equations.
+
+The plant integrates :func:`state_derivative`; the autopilot's model-based laws use
+:func:`height_channel` and :func:`pitch_channel`. Both take the same :class:`AirframeParams`
+(paper Table 2), so an equation exists exactly once (spec sections 1 and 3).
+
+Pure maths on floats: no I/O, no numpy (numpy is slow on 6-element vectors).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import NamedTuple
+
+G_M_S2 = 9.81
+"""Gravity (paper Table 3)."""
+
+
+@dataclass(frozen=True)
+class AirframeParams:
+    """Aircraft constants, paper Table 2 (SI units; coefficients per rad)."""
+
+    mass_kg: float = 13.0
+    wing_area_m2: float = 0.63
+    air_density_kg_m3: float = 1.27
+    pitch_inertia_kg_m2: float = 1.129
+    chord_m: float = 0.18
+    cd0: float = 0.03
+    cd_alpha: float = 0.30
+    cl0: float = 0.27
+    cl_alpha: float = 3.4
+    cm0: float = -0.02
+    cm_alpha: float = -0.41
+    cm_q: float = -3.8
+    cm_de: float = -0.5
+    thrust_min_n: float = 0.0
+    thrust_max_n: float = 800.0
+    elevator_max_rad: float = math.radians(30.0)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not math.isfinite(value):
+                raise ValueError(f"AirframeParams.{f.name} must be finite, got {value!r}")
+        for name in ("mass_kg", "wing_area_m2", "air_density_kg_m3", "pitch_inertia_kg_m2",
+                     "chord_m", "elevator_max_rad"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"AirframeParams.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.cm_de == 0.0:
+            raise ValueError("AirframeParams.cm_de must be non-zero (elevator has no authority)")
+        if not self.thrust_min_n < self.thrust_max_n:
+            raise ValueError(
+                f"AirframeParams.thrust_min_n ({self.thrust_min_n}) must be < "
+                f"thrust_max_n ({self.thrust_max_n})")
+
+
+class State(NamedTuple):
+    """Longitudinal state (spec section 1). Height is up; alpha = theta - gamma."""
+
+    x_m: float
+    h_cal_m: float
+    v_m_s: float
+    gamma_rad: float
+    theta_rad: float
+    q_rad_s: float
+
+    @property
+    def alpha_rad(self) -> float:
+        return self.theta_rad - self.gamma_rad
+
+
+def dynamic_pressure_pa(p: AirframeParams, v_m_s: float) -> float:
+    """qbar = rho V^2 / 2 (Pa)."""
+    return 0.5 * p.air_density_kg_m3 * v_m_s * v_m_s
+
+
+def lift_drag_n(p: AirframeParams, v_m_s: float, alpha_rad: float) -> tuple[float, float]:
+    """Lift and drag (N): L = qbar S (CL0 + CLa alpha), D = qbar S (CD0 + CDa alpha). Eq. 4."""
+    qs = dynamic_pressure_pa(p, v_m_s) * p.wing_area_m2
+    return qs * (p.cl0 + p.cl_alpha * alpha_rad), qs * (p.cd0 + p.cd_alpha * alpha_rad)
+
+
+def _pitch_moment_free_n_m(p: AirframeParams, v_m_s: float, alpha_rad: float,
+                           q_rad_s: float) -> float:
+    """Pitch moment without the elevator term (N m)."""
+    qsc = dynamic_pressure_pa(p, v_m_s) * p.wing_area_m2 * p.chord_m
+    return qsc * (p.cm0 + p.cm_alpha * alpha_rad + p.cm_q * p.chord_m * q_rad_s / (2.0 * v_m_s))
+
+
+def _elevator_moment_per_rad(p: AirframeParams, v_m_s: float) -> float:
+    """dM/d(delta_e) (N m / rad)."""
+    return dynamic_pressure_pa(p, v_m_s) * p.wing_area_m2 * p.chord_m * p.cm_de
+
+
+def state_derivative(p: AirframeParams, s: State | tuple[float, ...], thrust_n: float,
+                     elevator_rad: float) -> tuple[float, float, float, float, float, float]:
+    """Time derivative of the state (spec section 1; paper Eq. 4 with height up).
+
+    Thrust and elevator are applied as given: limits are the caller's job (the plant).
+    """
+    _, _, v, gamma, theta, q = s
+    alpha = theta - gamma
+    lift, drag = lift_drag_n(p, v, alpha)
+    sg, cg = math.sin(gamma), math.cos(gamma)
+    m = p.mass_kg
+    moment = _pitch_moment_free_n_m(p, v, alpha, q) + _elevator_moment_per_rad(p, v) * elevator_rad
+    return (
+        v * cg,
+        v * sg,
+        (thrust_n * math.cos(alpha) - drag) / m - G_M_S2 * sg,
+        (thrust_n * math.sin(alpha) + lift) / (m * v) - G_M_S2 * cg / v,
+        q,
+        moment / p.pitch_inertia_kg_m2,
+    )
+
+
+class Channel(NamedTuple):
+    """Control-affine second-order channel: xddot = f + g u (+ d)."""
+
+    f: float
+    g: float
+
+
+def height_channel(p: AirframeParams, v_m_s: float, gamma_rad: float, theta_rad: float) -> Channel:
+    """Height channel, spec section 3 (paper Eq. 9).
+
+    hddot = f_h + g_hT T + d with f_h = (L cos gamma - D sin gamma)/m - g (m/s^2) and
+    g_hT = sin(theta)/m (m/s^2 per N).
+    """
+    lift, drag = lift_drag_n(p, v_m_s, theta_rad - gamma_rad)
+    f_h = (lift * math.cos(gamma_rad) - drag * math.sin(gamma_rad)) / p.mass_kg - G_M_S2
+    return Channel(f_h, math.sin(theta_rad) / p.mass_kg)
+
+
+def pitch_channel(p: AirframeParams, v_m_s: float, gamma_rad: float, theta_rad: float,
+                  q_rad_s: float) -> Channel:
+    """Pitch channel, spec section 3: thetaddot = f_th + g_the delta_e (rad/s^2, per rad)."""
+    j = p.pitch_inertia_kg_m2
+    return Channel(_pitch_moment_free_n_m(p, v_m_s, theta_rad - gamma_rad, q_rad_s) / j,
+                   _elevator_moment_per_rad(p, v_m_s) / j)
+
+
+@dataclass(frozen=True)
+class Trim:
+    """Level-flight trim at a speed (spec section 1)."""
+
+    v_m_s: float
+    alpha_rad: float
+    thrust_n: float
+    elevator_rad: float
+
+    @property
+    def theta_rad(self) -> float:
+        return self.alpha_rad
+
+
+def trim_level(p: AirframeParams, v_m_s: float) -> Trim:
+    """Solve steady level flight (gamma = q = 0, all derivatives 0) at speed ``v_m_s``.
+
+    Raises ``ValueError`` naming the speed when no trim with positive alpha exists
+    (above ~34 m/s the thrust lever sin(theta) changes sign; spec section 1) or when the
+    required thrust/elevator exceed the limits.
+    """
+    if not math.isfinite(v_m_s) or v_m_s <= 0.0:
+        raise ValueError(f"cruise speed v_m_s must be finite and > 0, got {v_m_s!r}")
+    from scipy.optimize import brentq
+
+    weight = p.mass_kg * G_M_S2
+
+    def vertical_residual(alpha: float) -> float:
+        lift, drag = lift_drag_n(p, v_m_s, alpha)
+        return drag * math.tan(alpha) + lift - weight  # T = D / cos(alpha)
+
+    lo, hi = math.radians(-20.0), math.radians(30.0)
+    if vertical_residual(lo) * vertical_residual(hi) > 0.0:
+        raise ValueError(f"cruise speed v_m_s={v_m_s} m/s: no level-flight trim exists")
+    alpha = float(brentq(vertical_residual, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=200))
+    if alpha <= math.radians(1.0):
+        raise ValueError(
+            f"cruise speed v_m_s={v_m_s} m/s gives trim alpha {math.degrees(alpha):.2f} deg: "
+            "at or above ~34 m/s the thrust lever sin(theta) vanishes or changes sign, "
+            "so thrust cannot control height (spec section 1)")
+    _, drag = lift_drag_n(p, v_m_s, alpha)
+    thrust = drag / math.cos(alpha)
+    elevator = -(p.cm0 + p.cm_alpha * alpha) / p.cm_de
+    if not p.thrust_min_n <= thrust <= p.thrust_max_n:
+        raise ValueError(f"cruise speed v_m_s={v_m_s} m/s needs thrust {thrust:.1f} N, "
+                         f"outside [{p.thrust_min_n}, {p.thrust_max_n}] N")
+    if abs(elevator) > p.elevator_max_rad:
+        raise ValueError(f"cruise speed v_m_s={v_m_s} m/s needs elevator "
+                         f"{math.degrees(elevator):.1f} deg, beyond the limit")
+    return Trim(v_m_s, alpha, thrust, elevator)
+
+
+def rk4_step(p: AirframeParams, s: State, thrust_n: float, elevator_rad: float,
+             dt_s: float) -> State:
+    """One classical Runge-Kutta 4 step with the inputs held over ``dt_s``."""
+    k1 = state_derivative(p, s, thrust_n, elevator_rad)
+    h2 = 0.5 * dt_s
+    s2 = tuple(a + h2 * b for a, b in zip(s, k1, strict=True))
+    k2 = state_derivative(p, s2, thrust_n, elevator_rad)
+    s3 = tuple(a + h2 * b for a, b in zip(s, k2, strict=True))
+    k3 = state_derivative(p, s3, thrust_n, elevator_rad)
+    s4 = tuple(a + dt_s * b for a, b in zip(s, k3, strict=True))
+    k4 = state_derivative(p, s4, thrust_n, elevator_rad)
+    d6 = dt_s / 6.0
+    return State(*(a + d6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                   for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4, strict=True)))

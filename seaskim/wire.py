@@ -1,0 +1,264 @@
+"""The plant <-> autopilot wire contract (docs/protocol.md, "plant link").
+
+Standard common-dialect MAVLink 2 messages only:
+
+plant -> autopilot, one datagram per frame:
+  ODOMETRY (331)            time_usec = frame stamp (simulation time, us); the radar-relative
+                            kinematics: z = -h (m, height above the local surface, NaN on a
+                            dropout), vz = -hdot (m/s); q = attitude (pitch theta); pitchspeed = q;
+                            frame_id = child_frame_id = MAV_FRAME_LOCAL_FRD,
+                            estimator_type = MAV_ESTIMATOR_TYPE_LIDAR (range sensor), quality 100/0
+  LOCAL_POSITION_NED (32)   inertial x (along track, m), z = -h_cal (m), vx, vz (m/s): V, gamma
+autopilot -> plant:
+  HIL_ACTUATOR_CONTROLS (93) time_usec = the stamp it answers; controls[0] = T / 800 N,
+                            controls[1] = delta_e / 30 deg; flags = LOCKSTEP
+
+Every control-path value is a float32 field. :func:`sensor_wire` and :func:`actuator_wire`
+apply exactly the rounding the bytes apply, so the in-process runner (which skips the bytes)
+and the two-process SITL see identical numbers. The codec below is sockets-free: bytes in,
+values out (h11 style). It is hand-written on the metadata of pymavlink's generated classes
+(ids, CRC extras, wire formats: nothing copied) because pymavlink's pack/decode costs ~25 us
+a message, most of the lockstep budget (benchmarks/codec.py).
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+from fastcrc import crc16
+from pymavlink.dialects.v20 import common as mavlink
+
+THRUST_FULL_SCALE_N = 800.0
+"""controls[0] = 1.0 means this thrust (paper Table 2 upper bound)."""
+ELEVATOR_FULL_SCALE_RAD = math.radians(30.0)
+"""controls[1] = +-1.0 means this elevator deflection (paper Table 2)."""
+
+_F32 = struct.Struct("<9f")
+_F32_2 = struct.Struct("<2f")
+
+
+def f32(x: float) -> float:
+    """Round a float to the nearest float32 (what a MAVLink float field carries)."""
+    return float(struct.unpack("<f", struct.pack("<f", x))[0])
+
+
+class SensorWire(NamedTuple):
+    """Plant -> autopilot values exactly as they cross the wire (float32-rounded)."""
+
+    time_usec: int
+    radar_z_m: float  # -h
+    radar_vz_m_s: float  # -hdot
+    q_w: float
+    q_y: float
+    pitchspeed_rad_s: float
+    x_m: float
+    z_m: float  # -h_cal
+    vx_m_s: float
+    vz_m_s: float  # -V sin(gamma)
+
+
+class DecodedSensors(NamedTuple):
+    """What the autopilot recovers from a SensorWire (SI)."""
+
+    t_s: float
+    h_m: float
+    hdot_m_s: float
+    v_m_s: float
+    gamma_rad: float
+    theta_rad: float
+    q_rad_s: float
+    x_m: float
+    h_cal_m: float
+
+
+def sensor_wire(time_usec: int, radar_h_m: float, radar_hdot_m_s: float, x_m: float,
+                h_cal_m: float, v_m_s: float, gamma_rad: float, theta_rad: float,
+                q_rad_s: float) -> SensorWire:
+    """Plant side: SI measurement -> wire values (pitch as the quaternion [cos, 0, sin, 0])."""
+    half = 0.5 * theta_rad
+    vals = _F32.unpack(_F32.pack(
+        -radar_h_m, -radar_hdot_m_s, math.cos(half), math.sin(half), q_rad_s, x_m, -h_cal_m,
+        v_m_s * math.cos(gamma_rad), -v_m_s * math.sin(gamma_rad)))
+    return SensorWire(time_usec, *vals)
+
+
+def decode_sensors(w: SensorWire) -> DecodedSensors:
+    """Autopilot side: wire values -> SI (theta from the quaternion, V and gamma from velocity)."""
+    return DecodedSensors(
+        w.time_usec * 1e-6, -w.radar_z_m, -w.radar_vz_m_s, math.hypot(w.vx_m_s, w.vz_m_s),
+        math.atan2(-w.vz_m_s, w.vx_m_s), 2.0 * math.atan2(w.q_y, w.q_w), w.pitchspeed_rad_s,
+        w.x_m, -w.z_m)
+
+
+class ActuatorWire(NamedTuple):
+    time_usec: int
+    throttle: float  # float32, T / THRUST_FULL_SCALE_N
+    elevator: float  # float32, delta_e / ELEVATOR_FULL_SCALE_RAD
+
+
+def actuator_wire(time_usec: int, thrust_n: float, elevator_rad: float) -> ActuatorWire:
+    """Autopilot side: SI command -> wire values."""
+    c0, c1 = _F32_2.unpack(_F32_2.pack(thrust_n / THRUST_FULL_SCALE_N,
+                                       elevator_rad / ELEVATOR_FULL_SCALE_RAD))
+    return ActuatorWire(time_usec, c0, c1)
+
+
+def decode_actuators(w: ActuatorWire) -> tuple[float, float]:
+    """Plant side: wire values -> (thrust_n, elevator_rad)."""
+    return w.throttle * THRUST_FULL_SCALE_N, w.elevator * ELEVATOR_FULL_SCALE_RAD
+
+
+# ------------------------------------------------------------------------------------------
+# MAVLink 2 framing for the three plant-link messages.
+
+_STX = 0xFD
+_HEADER = struct.Struct("<BBBBBBBHB")  # stx len incompat compat seq sys comp msgid(lo16, hi8)
+
+
+def _crc(header_and_payload: bytes, crc_extra: int) -> int:
+    return int(crc16.mcrf4xx(header_and_payload[1:] + bytes((crc_extra,)), 0xFFFF))
+
+
+def frame(msg_id: int, crc_extra: int, payload: bytes, seq: int, sysid: int, compid: int) -> bytes:
+    """A MAVLink 2 frame (unsigned) around ``payload``; trailing zero bytes are truncated."""
+    n = len(payload)
+    while n > 1 and payload[n - 1] == 0:
+        n -= 1
+    head = _HEADER.pack(_STX, n, 0, 0, seq & 0xFF, sysid, compid, msg_id & 0xFFFF, msg_id >> 16)
+    body = head + payload[:n]
+    return body + struct.pack("<H", _crc(body, crc_extra))
+
+
+_ODOM = mavlink.MAVLink_odometry_message
+_LPOS = mavlink.MAVLink_local_position_ned_message
+_HACT = mavlink.MAVLink_hil_actuator_controls_message
+_ODOM_S = struct.Struct(_ODOM.unpacker.format)
+_LPOS_S = struct.Struct(_LPOS.unpacker.format)
+_HACT_S = struct.Struct(_HACT.unpacker.format)
+_NAN21 = (math.nan,) + (0.0,) * 20
+_LOCAL_FRD = mavlink.MAV_FRAME_LOCAL_FRD
+_LIDAR = mavlink.MAV_ESTIMATOR_TYPE_LIDAR
+_LOCKSTEP = mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
+_MODE_HIL = mavlink.MAV_MODE_FLAG_HIL_ENABLED | mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def encode_sensors(w: SensorWire, seq: int, sysid: int, compid: int) -> bytes:
+    """Plant side: one datagram (ODOMETRY + LOCAL_POSITION_NED) for a frame."""
+    valid = math.isfinite(w.radar_z_m)
+    # ODOMETRY wire order: time_usec, x, y, z, q[4], vx, vy, vz, rates[3], cov[21], cov[21],
+    # frame_id, child_frame_id, reset_counter, estimator_type, quality
+    odom = _ODOM_S.pack(w.time_usec, w.x_m, 0.0, w.radar_z_m, w.q_w, 0.0, w.q_y, 0.0, w.vx_m_s,
+                        0.0, w.radar_vz_m_s, 0.0, w.pitchspeed_rad_s, 0.0, *_NAN21, *_NAN21,
+                        _LOCAL_FRD, _LOCAL_FRD, 0, _LIDAR, 100 if valid else 0)
+    lpos = _LPOS_S.pack((w.time_usec // 1000) & 0xFFFFFFFF, w.x_m, 0.0, w.z_m, w.vx_m_s, 0.0,
+                        w.vz_m_s)
+    return (frame(_ODOM.id, _ODOM.crc_extra, odom, seq, sysid, compid)
+            + frame(_LPOS.id, _LPOS.crc_extra, lpos, seq + 1, sysid, compid))
+
+
+def encode_actuators(w: ActuatorWire, seq: int, sysid: int, compid: int) -> bytes:
+    """Autopilot side: one HIL_ACTUATOR_CONTROLS datagram."""
+    controls = (w.throttle, w.elevator) + (0.0,) * 14
+    payload = _HACT_S.pack(w.time_usec, _LOCKSTEP, *controls, _MODE_HIL)
+    return frame(_HACT.id, _HACT.crc_extra, payload, seq, sysid, compid)
+
+
+@dataclass
+class LinkCounters:
+    """What a decoder dropped, by reason (all counted, none raised)."""
+
+    frames_ok: int = 0
+    bad_crc: int = 0
+    malformed: int = 0
+    unknown_msg: int = 0
+    wrong_system: int = 0
+    by_reason: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def dropped(self) -> int:
+        return self.bad_crc + self.malformed + self.unknown_msg + self.wrong_system
+
+
+_KNOWN = {m.id: m for m in (_ODOM, _LPOS, _HACT)}
+
+
+def iter_frames(data: bytes, counters: LinkCounters, accept_sysid: int | None
+                ) -> list[tuple[int, bytes]]:
+    """Split a datagram into (msg_id, payload) of valid frames; count everything dropped.
+
+    Payloads are zero-extended to the message's full length (MAVLink 2 truncation).
+    Garbage before or between frames is skipped up to the next start byte.
+    """
+    out: list[tuple[int, bytes]] = []
+    i, n = 0, len(data)
+    while i < n:
+        if data[i] != _STX:
+            j = data.find(bytes((_STX,)), i)
+            counters.malformed += 1
+            if j < 0:
+                break
+            i = j
+        if n - i < 12:
+            counters.malformed += 1
+            break
+        plen, incompat = data[i + 1], data[i + 2]
+        total = 12 + plen + (13 if incompat & 1 else 0)
+        if n - i < total:
+            counters.malformed += 1
+            break
+        msg_id = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
+        cls = _KNOWN.get(msg_id)
+        if cls is None:
+            counters.unknown_msg += 1
+            i += total
+            continue
+        body = data[i:i + 10 + plen]
+        crc = data[i + 10 + plen] | (data[i + 11 + plen] << 8)
+        if crc != _crc(body, cls.crc_extra):
+            counters.bad_crc += 1
+            i += 1  # resynchronise on the next start byte
+            continue
+        if accept_sysid is not None and data[i + 5] != accept_sysid:
+            counters.wrong_system += 1
+            i += total
+            continue
+        full = cls.unpacker.size
+        payload = body[10:]
+        if len(payload) > full:
+            counters.malformed += 1
+            i += total
+            continue
+        out.append((msg_id, payload + bytes(full - len(payload))))
+        counters.frames_ok += 1
+        i += total
+    return out
+
+
+def decode_sensor_datagram(data: bytes, counters: LinkCounters,
+                           accept_sysid: int | None = None) -> SensorWire | None:
+    """Autopilot side: a datagram -> SensorWire, or None unless both messages of one stamp
+    arrived intact."""
+    odom = lpos = None
+    for msg_id, payload in iter_frames(data, counters, accept_sysid):
+        if msg_id == _ODOM.id:
+            odom = _ODOM_S.unpack(payload)
+        elif msg_id == _LPOS.id:
+            lpos = _LPOS_S.unpack(payload)
+    if odom is None or lpos is None or (odom[0] // 1000) & 0xFFFFFFFF != lpos[0]:
+        return None
+    return SensorWire(odom[0], odom[3], odom[10], odom[4], odom[6], odom[12], odom[1], lpos[3],
+                      odom[8], lpos[6])
+
+
+def decode_actuator_datagram(data: bytes, counters: LinkCounters,
+                             accept_sysid: int | None = None) -> ActuatorWire | None:
+    """Plant side: a datagram -> the last HIL_ACTUATOR_CONTROLS in it, or None."""
+    result = None
+    for msg_id, payload in iter_frames(data, counters, accept_sysid):
+        if msg_id == _HACT.id:
+            v = _HACT_S.unpack(payload)
+            result = ActuatorWire(v[0], v[2], v[3])
+    return result

@@ -1,0 +1,63 @@
+"""Radar altimeter: height above the local sea surface (spec section 3, paper Eq. 8)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import NamedTuple
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class AltimeterParams:
+    """Radar options; all off by default (an ideal sensor, as in the paper)."""
+
+    noise_std_m: float = 0.0
+    rate_noise_std_m_s: float = 0.0
+    bias_m: float = 0.0
+    dropout_prob: float = 0.0
+    max_range_m: float = 500.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not math.isfinite(value):
+                raise ValueError(f"AltimeterParams.{f.name} must be finite, got {value!r}")
+        for name in ("noise_std_m", "rate_noise_std_m_s"):
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"AltimeterParams.{name} must be >= 0, got {getattr(self, name)}")
+        if not 0.0 <= self.dropout_prob < 1.0:
+            raise ValueError(f"AltimeterParams.dropout_prob must be in [0, 1), got "
+                             f"{self.dropout_prob}")
+        if self.max_range_m <= 0.0:
+            raise ValueError(f"AltimeterParams.max_range_m must be > 0, got {self.max_range_m}")
+
+    @property
+    def ideal(self) -> bool:
+        return (self.noise_std_m == 0.0 and self.rate_noise_std_m_s == 0.0
+                and self.bias_m == 0.0 and self.dropout_prob == 0.0)
+
+
+class RadarReading(NamedTuple):
+    """Measured height (m) and rate (m/s) above the surface; NaN when no return."""
+
+    h_m: float
+    hdot_m_s: float
+
+
+def radar_reading(p: AltimeterParams, h_cal_m: float, vertical_speed_m_s: float, eta_m: float,
+                  eta_dot_m_s: float, rng: np.random.Generator | None) -> RadarReading:
+    """h = h_cal - eta, hdot = V sin(gamma) - eta_dot (Eq. 8), plus the configured errors."""
+    h = h_cal_m - eta_m
+    hdot = vertical_speed_m_s - eta_dot_m_s
+    if p.ideal or rng is None:
+        return RadarReading(h, hdot) if h <= p.max_range_m else RadarReading(math.nan, math.nan)
+    if p.dropout_prob > 0.0 and rng.random() < p.dropout_prob:
+        return RadarReading(math.nan, math.nan)
+    h += p.bias_m + (p.noise_std_m * float(rng.standard_normal()) if p.noise_std_m else 0.0)
+    if p.rate_noise_std_m_s:
+        hdot += p.rate_noise_std_m_s * float(rng.standard_normal())
+    if h > p.max_range_m:
+        return RadarReading(math.nan, math.nan)
+    return RadarReading(h, hdot)
