@@ -1,0 +1,88 @@
+"""`autopilot`: the NDO-backstepping height/pitch autopilot as a MAVLink process."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from autopilot.params import BY_NAME, CONTROLLERS, ParamError, ParamSet, for_paper
+from autopilot.process import EXIT_USAGE, ProcessOptions, run
+from autopilot.reference import PaperScenario
+from autopilot.vehicle import Vehicle
+from seaskim.cli import apply_toml_defaults, parse_addr
+
+
+def _param(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    if not sep:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    if name not in BY_NAME:
+        raise argparse.ArgumentTypeError(f"unknown parameter {name!r} (see docs/parameters.md)")
+    try:
+        return name, float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{name}: {value!r} is not a number") from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="autopilot",
+        description="Height/pitch autopilot (NDOAB and the paper's comparison controllers). "
+                    "Answers each plant frame (ODOMETRY + LOCAL_POSITION_NED) with "
+                    "HIL_ACTUATOR_CONTROLS. Prints 'READY plant_link=HOST:PORT' on stdout once "
+                    "listening. See docs/protocol.md and docs/parameters.md.")
+    p.add_argument("--config", type=Path, help="TOML file; its [autopilot] table sets defaults")
+    p.add_argument("--bind", type=parse_addr, default=("127.0.0.1", 0), metavar="HOST:PORT",
+                   help="plant-link address to listen on (default 127.0.0.1, any free port)")
+    p.add_argument("--sysid", type=int, default=1, help="vehicle system id (default 1)")
+    p.add_argument("--controller", default="ndoab", choices=CONTROLLERS,
+                   help="controller (sets CTRL_TYPE; default ndoab)")
+    p.add_argument("--paper-gains", type=int, default=7, metavar="LEVEL",
+                   help="use Table 4's Kh/Khd for this sea level (default 7)")
+    p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
+                   help="set a parameter (repeatable), e.g. --param NDO_L0=2")
+    p.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+                   help="control rate = plant frame rate (default 100)")
+    p.add_argument("--initial-height", type=float, default=50.0, metavar="M",
+                   help="scenario: height held at the start (default 50)")
+    p.add_argument("--final-height", type=float, default=15.0, metavar="M",
+                   help="scenario: height after the descent (default 15)")
+    p.add_argument("--cruise-time", type=float, default=40.0, metavar="S",
+                   help="scenario: cruise before the descent (default 40)")
+    p.add_argument("--descent-time", type=float, default=80.0, metavar="S",
+                   help="scenario: quintic descent duration (default 80)")
+    p.add_argument("--plant-timeout", type=float, default=1.0, metavar="S",
+                   help="wall seconds of plant silence before the link is reported lost")
+    p.add_argument("--exit-on-link-loss", action="store_true",
+                   help="exit with code 3 when the plant link is lost (gcs sim uses this)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="write autopilot_debug.f64/.json and autopilot_summary.json here")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    apply_toml_defaults(parser, argv, "autopilot")
+    args = parser.parse_args(argv)
+    try:
+        overrides = for_paper(args.controller, args.paper_gains)
+        overrides.update(dict(args.param))
+        params = ParamSet(overrides)
+        scenario = PaperScenario(args.initial_height, args.final_height, args.cruise_time,
+                                 args.descent_time, 1e9)
+        frame_us = round(1e6 / args.rate)
+        if not args.rate > 0 or abs(frame_us * args.rate - 1e6) > 1e-6:
+            raise ValueError(f"--rate {args.rate}: the period must be whole microseconds")
+    except (ParamError, ValueError) as e:
+        print(f"autopilot: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    vehicle = Vehicle(params, scenario, frame_us * 1e-6)
+    opts = ProcessOptions(plant_bind=args.bind, sysid=args.sysid,
+                          plant_timeout_s=args.plant_timeout,
+                          exit_on_link_loss=args.exit_on_link_loss, out_dir=args.out)
+    return run(vehicle, frame_us, opts)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

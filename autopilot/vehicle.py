@@ -1,0 +1,94 @@
+"""The autopilot's core without sockets: controller, reference, and the plant-link lockstep.
+
+``PlantLinkEndpoint.on_datagram(bytes) -> reply bytes | None`` is the whole plant-link
+protocol: a new stamp steps the controller once; the same stamp again (a retransmit or a
+duplicate) returns the cached reply without stepping; an older stamp means the simulation was
+restarted, so the vehicle resets.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from autopilot.control import Command, Controller, Debug, Sensors
+from autopilot.params import ParamSet
+from autopilot.reference import HeightReference, PaperScenario
+from seaskim import wire
+from seaskim.wire import DecodedSensors
+
+DEBUG_COLUMNS = ("time_usec", "h_meas_m", "hdot_meas_m_s", "h_d_m", "hdot_d_m_s", "theta_d_rad",
+                 "e_h_m", "e_2u_m_s", "e_th_rad", "e_2d_rad_s", "d_hat_m_s2", "ndo_gain",
+                 "lyap_ctrl", "thrust_cmd_n", "elevator_cmd_rad", "thrust_unsat_n",
+                 "elevator_unsat_rad")
+
+
+class Vehicle:
+    """Controller + height reference, stepped once per sensor frame."""
+
+    def __init__(self, params: ParamSet, scenario: PaperScenario, frame_dt_s: float) -> None:
+        self.params = params
+        self.scenario = scenario
+        self.frame_dt_s = frame_dt_s
+        self.controller = Controller(params)
+        self.reference: HeightReference = scenario.reference()
+        self.last: tuple[DecodedSensors, Command, Debug] | None = None
+
+    def reset(self) -> None:
+        self.controller.reset()
+        self.reference = self.scenario.reference()
+        self.last = None
+
+    def step(self, s: DecodedSensors) -> tuple[Command, Debug]:
+        ref = self.reference.at(s.t_s)
+        cmd, dbg = self.controller.update(
+            Sensors(s.t_s, s.h_m, s.hdot_m_s, s.v_m_s, s.gamma_rad, s.theta_rad, s.q_rad_s),
+            ref, self.frame_dt_s)
+        self.last = (s, cmd, dbg)
+        return cmd, dbg
+
+
+@dataclass
+class PlantLinkStats:
+    steps: int = 0
+    duplicates: int = 0
+    resets: int = 0
+    gaps: int = 0
+    counters: wire.LinkCounters = field(default_factory=wire.LinkCounters)
+
+
+class PlantLinkEndpoint:
+    """Autopilot side of the lockstep (see module doc)."""
+
+    def __init__(self, vehicle: Vehicle, sysid: int, compid: int, frame_us: int) -> None:
+        self.vehicle = vehicle
+        self.sysid, self.compid = sysid, compid
+        self.frame_us = frame_us
+        self.stats = PlantLinkStats()
+        self._last_stamp = -1
+        self._reply = b""
+        self._seq = 0
+
+    def on_datagram(self, data: bytes) -> bytes | None:
+        w = wire.decode_sensor_datagram(data, self.stats.counters, self.sysid)
+        if w is None:
+            return None
+        if w.time_usec == self._last_stamp:
+            self.stats.duplicates += 1
+            return self._reply
+        if w.time_usec < self._last_stamp:
+            self.stats.resets += 1
+            self.vehicle.reset()
+        elif self._last_stamp >= 0 and w.time_usec != self._last_stamp + self.frame_us:
+            self.stats.gaps += 1
+        self._last_stamp = w.time_usec
+        cmd, dbg = self.vehicle.step(wire.decode_sensors(w))
+        self._reply = wire.encode_actuators(
+            wire.actuator_wire(w.time_usec, cmd.thrust_n, cmd.elevator_rad), self._seq,
+            self.sysid, self.compid)
+        self._seq = (self._seq + 1) & 0xFF
+        self.stats.steps += 1
+        return self._reply
+
+    @property
+    def last_stamp_us(self) -> int:
+        return self._last_stamp

@@ -1,0 +1,272 @@
+"""`gcs sim`: launch the autopilot and sitl-plant processes, fly, stop, summarise."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from autopilot.params import BY_NAME, for_paper
+from gcs_tools.flight import flight_metrics
+from gcs_tools.options import add_sea_options
+from seaskim.records import read_records
+
+EXIT_OK, EXIT_FAILED, EXIT_LINK_LOST, EXIT_IMPACT, EXIT_PROCESS_DIED = 0, 1, 3, 4, 5
+_PLANT_OUTCOME_CODE = {0: "completed", 3: "link_lost", 4: "impact", 5: "diverged"}
+
+
+def register(sub: Any) -> None:
+    p = sub.add_parser(
+        "sim", help="fly a two-process SITL flight (autopilot + sitl-plant over UDP)",
+        description="Start the autopilot and the sitl-plant as separate processes talking "
+                    "MAVLink 2 over UDP on 127.0.0.1 (free ports), fly the scenario in lockstep "
+                    "(or paced with --speed), stop both, and write OUT/summary.json, "
+                    "OUT/flight.tlog and the per-frame records. Exit code: 0 completed, "
+                    "3 link lost, 4 impact with the sea, 5 a process died, 1 other failure.")
+    add_sea_options(p)
+    p.add_argument("--out", type=Path, default=Path("runs/sim"), metavar="DIR",
+                   help="output folder (default runs/sim)")
+    p.add_argument("--speed", type=float, default=None, metavar="X",
+                   help="paced: X times wall clock (1 = real time); default lockstep, as fast "
+                        "as possible")
+    p.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+                   help="control/sensor frame rate (default 100)")
+    p.add_argument("--plant-port", type=int, default=0, help="plant-link port of the plant "
+                                                            "(default: a free one)")
+    p.add_argument("--autopilot-port", type=int, default=0,
+                   help="plant-link port of the autopilot (default: a free one)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="autopilot parameter override (repeatable)")
+    p.add_argument("--link-loss", type=float, default=0.0, metavar="P",
+                   help="inject loss on the plant link")
+    p.add_argument("--link-dup", type=float, default=0.0, metavar="P",
+                   help="inject duplication on the plant link")
+    p.add_argument("--link-reorder", type=float, default=0.0, metavar="P",
+                   help="inject reordering on the plant link")
+    p.add_argument("--link-timeout", type=float, default=1.0, metavar="S",
+                   help="wall seconds of silence before either side declares the link lost")
+    p.add_argument("--quiet", action="store_true", help="print only the summary")
+    p.set_defaults(func=run)
+
+
+class _Child:
+    """A child process whose stderr is echoed with a prefix (and kept)."""
+
+    def __init__(self, name: str, argv: list[str], quiet: bool) -> None:
+        self.name = name
+        self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     text=True, bufsize=1)
+        self.lines: list[str] = []
+        self._quiet = quiet
+        assert self.proc.stderr is not None
+        self._t = threading.Thread(target=self._pump, args=(self.proc.stderr,), daemon=True)
+        self._t.start()
+
+    def _pump(self, stream: IO[str]) -> None:
+        for line in stream:
+            self.lines.append(line.rstrip())
+            if not self._quiet:
+                print(f"[{self.name}] {line.rstrip()}", file=sys.stderr, flush=True)
+
+    def read_ready(self, timeout_s: float) -> str:
+        """The 'READY ...' line from stdout, or raise RuntimeError."""
+        assert self.proc.stdout is not None
+        result: list[str] = []
+
+        def reader() -> None:
+            assert self.proc.stdout is not None
+            for line in self.proc.stdout:
+                if line.startswith("READY"):
+                    result.append(line.strip())
+                    return
+
+        t = threading.Thread(target=reader, daemon=True)
+        t.start()
+        t.join(timeout_s)
+        if not result:
+            raise RuntimeError(f"{self.name} did not become ready within {timeout_s:.0f} s "
+                               f"(exit code {self.proc.poll()}): " + " | ".join(self.lines[-5:]))
+        return result[0]
+
+    def stop(self, timeout_s: float = 5.0) -> int:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._t.join(1.0)
+        return int(self.proc.returncode)
+
+
+def _argv(module: str) -> list[str]:
+    return [sys.executable, "-m", module]
+
+
+def merged_series(out: Path) -> dict[str, NDArray[np.float64]]:
+    """Join plant truth and autopilot debug records on their frame stamps (same SIGNALS
+    names as the in-process runner)."""
+    truth = read_records(out / "plant_truth")
+    dbg = read_records(out / "autopilot_debug")
+    n = len(truth["time_usec"])
+    idx = np.searchsorted(dbg["time_usec"], truth["time_usec"])
+    idx = np.clip(idx, 0, max(len(dbg["time_usec"]) - 1, 0))
+    ok = (len(dbg["time_usec"]) > 0) & (dbg["time_usec"][idx] == truth["time_usec"]) if n else \
+        np.zeros(0, bool)
+
+    def take(name: str) -> NDArray[np.float64]:
+        v = np.full(n, np.nan)
+        if n and len(dbg["time_usec"]):
+            v[ok] = dbg[name][idx[ok]]
+        return v
+
+    d_hat = take("d_hat_m_s2")
+    d_tilde = truth["d_m_s2"] - d_hat
+    return {
+        "t_s": truth["t_s"], "h_m": truth["h_m"], "h_d_m": take("h_d_m"),
+        "h_cal_m": truth["h_cal_m"], "eta_m": truth["eta_m"], "d_m_s2": truth["d_m_s2"],
+        "d_hat_m_s2": d_hat, "ndo_gain": take("ndo_gain"), "thrust_n": truth["thrust_n"],
+        "elevator_rad": truth["elevator_rad"], "theta_rad": truth["theta_rad"],
+        "theta_d_rad": take("theta_d_rad"), "q_rad_s": truth["q_rad_s"], "v_m_s": truth["v_m_s"],
+        "alpha_rad": truth["alpha_rad"], "gamma_rad": truth["gamma_rad"],
+        "e_h_m": take("e_h_m"), "e_2u_m_s": take("e_2u_m_s"),
+        "lyapunov": take("lyap_ctrl") + 0.5 * d_tilde * d_tilde, "x_m": truth["x_m"],
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    for stale in ("summary.json", "plant_summary.json", "autopilot_summary.json"):
+        (out / stale).unlink(missing_ok=True)
+    params = for_paper(args.controller, args.sea_state)
+    for text in args.param:
+        name, _, value = text.partition("=")
+        if name not in BY_NAME:
+            print(f"gcs sim: error: unknown parameter {name!r}", file=sys.stderr)
+            return 2
+        params[name] = float(value)
+    ap_argv = _argv("autopilot") + [
+        "--bind", f"127.0.0.1:{args.autopilot_port}", "--controller", args.controller,
+        "--paper-gains", str(args.sea_state), "--rate", str(args.rate), "--out", str(out),
+        "--exit-on-link-loss", "--plant-timeout", str(args.link_timeout)]
+    ap_argv += [a for k, v in params.items() if k != "CTRL_TYPE" for a in ("--param", f"{k}={v}")]
+    t0 = time.perf_counter()
+    children: list[_Child] = []
+    plant_code = ap_code = None
+    try:
+        ap = _Child("autopilot", ap_argv, args.quiet)
+        children.append(ap)
+        ready = ap.read_ready(30.0)
+        ap_addr = ready.split("plant_link=", 1)[1]
+        plant_argv = _argv("sitl_plant") + [
+            "--autopilot", ap_addr, "--bind", f"127.0.0.1:{args.plant_port}",
+            "--sea-state", str(args.sea_state), "--preset", args.preset,
+            "--encounter", args.encounter, "--seed", str(args.seed),
+            "--duration", str(args.duration), "--rate", str(args.rate),
+            "--physics-rate", str(args.physics_rate), "--out", str(out),
+            "--link-loss", str(args.link_loss), "--link-dup", str(args.link_dup),
+            "--link-reorder", str(args.link_reorder), "--link-timeout", str(args.link_timeout)]
+        if args.speed is not None:
+            plant_argv += ["--speed", str(args.speed)]
+        plant = _Child("sitl-plant", plant_argv, args.quiet)
+        children.append(plant)
+        while plant.proc.poll() is None:
+            if ap.proc.poll() is not None and ap_code is None:
+                ap_code = ap.proc.returncode
+            time.sleep(0.05)
+        plant_code = plant.stop()
+        ap_code = ap.stop() if ap_code is None else ap_code
+    except KeyboardInterrupt:
+        print("gcs sim: interrupted, stopping both processes", file=sys.stderr)
+        for c in children:
+            c.stop()
+        return 130
+    except RuntimeError as e:
+        print(f"gcs sim: error: {e}", file=sys.stderr)
+        return EXIT_PROCESS_DIED
+    finally:
+        for c in children:
+            c.stop()
+    wall = time.perf_counter() - t0
+    return _summarise(args, out, plant_code, ap_code, wall)
+
+
+def _summarise(args: argparse.Namespace, out: Path, plant_code: int | None,
+               ap_code: int | None, wall_s: float) -> int:
+    plant_sum = _load(out / "plant_summary.json")
+    ap_sum = _load(out / "autopilot_summary.json")
+    outcome = _PLANT_OUTCOME_CODE.get(plant_code if plant_code is not None else -1,
+                                      "plant_died")
+    if ap_code not in (0, None, -signal.SIGTERM) and outcome == "completed":
+        outcome = "autopilot_died"
+    if outcome == "link_lost" and ap_code not in (0, -signal.SIGTERM, None):
+        outcome = "autopilot_died"
+    summary: dict[str, Any] = {"outcome": outcome, "plant_exit_code": plant_code,
+                               "autopilot_exit_code": ap_code}
+    try:
+        series = merged_series(out)
+        summary |= flight_metrics(series, outcome)
+    except (OSError, ValueError, KeyError) as e:
+        summary["error"] = f"could not read the flight records: {e}"
+    summary |= {
+        "controller": args.controller, "sea_state": args.sea_state, "preset": args.preset,
+        "encounter": args.encounter, "seed": args.seed,
+        "sim_time_s": plant_sum.get("sim_time_s", 0.0), "wall_time_s": wall_s,
+        "plant_wall_time_s": plant_sum.get("wall_time_s"),
+        "steps": plant_sum.get("frames", 0), "rtf": plant_sum.get("rtf", 0.0),
+        "retransmits": plant_sum.get("retransmits", 0),
+        "dropped_datagrams": plant_sum.get("dropped_datagrams", 0)
+        + ap_sum.get("dropped_datagrams", 0),
+        "duplicates_answered": ap_sum.get("duplicates", 0),
+        "stale_replies": plant_sum.get("stale_replies", 0),
+        "late_frames": plant_sum.get("late_frames", 0),
+        "injected": plant_sum.get("injected", {}),
+        "outcome": outcome,
+    }
+    summary["diverged"] = outcome != "completed"
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+    _print_summary(summary, out)
+    if outcome == "completed":
+        return EXIT_OK
+    return {"link_lost": EXIT_LINK_LOST, "impact": EXIT_IMPACT}.get(outcome, EXIT_PROCESS_DIED)
+
+
+def _json_default(o: object) -> object:
+    if isinstance(o, float) and not math.isfinite(o):
+        return str(o)
+    raise TypeError(type(o))
+
+
+def _load(p: Path) -> dict[str, Any]:
+    try:
+        return dict(json.loads(p.read_text()))
+    except (OSError, ValueError):
+        return {}
+
+
+def _print_summary(s: dict[str, Any], out: Path) -> None:
+    print(f"\nSITL flight {s['controller']} / sea level {s['sea_state']} ({s['preset']}, "
+          f"{s['encounter']}) seed {s['seed']}: {s['outcome'].upper()}")
+    if "accuracy" in s:
+        print(f"  accuracy (3 % band) {100 * s['accuracy']:.2f} %   RMSE {s['rmse_m']:.4f} m   "
+              f"max |h - h_d| {s['max_error_m']:.4f} m")
+        print(f"  thrust saturated {100 * s['thrust_saturated_frac']:.2f} %   elevator "
+              f"saturated {100 * s['elevator_saturated_frac']:.2f} %")
+    print(f"  {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.2f} s wall "
+          f"({s['rtf']:.0f}x real time in the loop), {s['steps']} frames, "
+          f"{s['retransmits']} retransmits, {s['dropped_datagrams']} dropped datagrams")
+    files = sorted(p.name for p in out.iterdir() if p.is_file())
+    print(f"  files in {out}{os.sep}: {', '.join(files)}")

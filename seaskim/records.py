@@ -1,0 +1,61 @@
+"""Append-only per-frame record files that stay readable after a crash.
+
+A record file is raw little-endian float64 rows (``NAME.f64``) beside a JSON header
+(``NAME.json``: column names). Rows are buffered and flushed at least every
+``flush_every_s`` of wall time, so a killed process loses at most that much; a torn last row
+is ignored on reading.
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+class RecordWriter:
+    """Write rows of floats to ``<stem>.f64`` with columns named in ``<stem>.json``."""
+
+    def __init__(self, stem: Path, columns: Sequence[str], flush_every_s: float = 0.5,
+                 meta: dict[str, object] | None = None) -> None:
+        self.columns = tuple(columns)
+        stem.parent.mkdir(parents=True, exist_ok=True)
+        Path(f"{stem}.json").write_text(json.dumps({"columns": self.columns,
+                                                    "meta": meta or {}}, indent=1))
+        self._f = open(f"{stem}.f64", "wb")  # noqa: SIM115 - closed in close()
+        self._row = struct.Struct(f"<{len(self.columns)}d")
+        self._buf: list[bytes] = []
+        self._flush_every_s = flush_every_s
+        self._last_flush = time.monotonic()
+
+    def append(self, row: Sequence[float]) -> None:
+        self._buf.append(self._row.pack(*row))
+        if len(self._buf) >= 256 and time.monotonic() - self._last_flush >= self._flush_every_s:
+            self.flush()
+
+    def flush(self) -> None:
+        if self._buf:
+            self._f.write(b"".join(self._buf))
+            self._buf.clear()
+        self._f.flush()
+        self._last_flush = time.monotonic()
+
+    def close(self) -> None:
+        if not self._f.closed:
+            self.flush()
+            self._f.close()
+
+
+def read_records(stem: Path) -> dict[str, NDArray[np.float64]]:
+    """Read a record file back as {column: array}; a torn final row is dropped."""
+    header = json.loads(Path(f"{stem}.json").read_text())
+    cols = header["columns"]
+    raw = Path(f"{stem}.f64").read_bytes()
+    n = len(raw) // (8 * len(cols))
+    arr = np.frombuffer(raw[: n * 8 * len(cols)], dtype="<f8").reshape(n, len(cols))
+    return {c: arr[:, i].copy() for i, c in enumerate(cols)}

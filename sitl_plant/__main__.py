@@ -1,0 +1,110 @@
+"""`sitl-plant`: the simulated aircraft, sea and radar, in lockstep with an autopilot."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from seaskim.cli import apply_toml_defaults, parse_addr
+from seaskim.linkfaults import LinkFaults
+from sitl_plant.altimeter import AltimeterParams
+from sitl_plant.plant import PlantConfig
+from sitl_plant.process import EXIT_USAGE, RunOptions, run
+from sitl_plant.waves import ENCOUNTERS, PRESETS, sea_state
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="sitl-plant",
+        description="Longitudinal flight dynamics, JONSWAP sea and radar altimeter. Sends "
+                    "ODOMETRY + LOCAL_POSITION_NED each frame to the autopilot and steps when "
+                    "its HIL_ACTUATOR_CONTROLS for that frame arrives (lockstep), or paces "
+                    "frames at wall-clock speed with --speed. See docs/protocol.md.")
+    p.add_argument("--config", type=Path, help="TOML file; its [plant] table sets defaults "
+                                                "for these flags (keys = flag names with _)")
+    p.add_argument("--autopilot", type=parse_addr, required=False, default=None,
+                   metavar="HOST:PORT", help="the autopilot's plant-link address (required)")
+    p.add_argument("--bind", type=parse_addr, default=("127.0.0.1", 0), metavar="HOST:PORT",
+                   help="local address of the plant link (default 127.0.0.1, any free port)")
+    p.add_argument("--sysid", type=int, default=1, help="vehicle system id (default 1)")
+    p.add_argument("--sea-state", type=int, default=7, choices=range(1, 9), metavar="N",
+                   help="sea level 1-8 (default 7)")
+    p.add_argument("--preset", default="paper", choices=PRESETS, help="wave preset")
+    p.add_argument("--encounter", default="fixed", choices=ENCOUNTERS,
+                   help="fixed point (paper) or head/following seas at forward speed")
+    p.add_argument("--hs", type=float, default=None, metavar="M",
+                   help="override the significant wave height (m)")
+    p.add_argument("--seed", type=int, default=0, help="sea and sensor seed")
+    p.add_argument("--duration", type=float, default=708.0, metavar="S",
+                   help="simulated seconds to fly (default 708)")
+    p.add_argument("--rate", type=float, default=100.0, metavar="HZ",
+                   help="sensor/actuator frame rate (default 100)")
+    p.add_argument("--physics-rate", type=float, default=100.0, metavar="HZ",
+                   help="RK4 rate, a whole multiple of --rate (default 100)")
+    p.add_argument("--cruise-speed", type=float, default=25.0, metavar="M/S",
+                   help="trimmed initial speed V0 (default 25)")
+    p.add_argument("--initial-height", type=float, default=50.0, metavar="M",
+                   help="initial height above mean sea level (default 50)")
+    p.add_argument("--radar-noise", type=float, default=0.0, metavar="M",
+                   help="radar height noise std (m)")
+    p.add_argument("--radar-rate-noise", type=float, default=0.0, metavar="M/S",
+                   help="radar rate noise std (m/s)")
+    p.add_argument("--radar-bias", type=float, default=0.0, metavar="M", help="radar bias (m)")
+    p.add_argument("--radar-dropout", type=float, default=0.0, metavar="P",
+                   help="probability of a missing radar return per frame")
+    p.add_argument("--speed", type=float, default=None, metavar="X",
+                   help="pace frames at X times wall clock (1.0 = real time), holding the last "
+                        "actuators when a reply is late; default: lockstep, as fast as possible")
+    p.add_argument("--retransmit-ms", type=float, default=2.0,
+                   help="re-send a frame's sensors when no reply came in this long (default 2)")
+    p.add_argument("--link-timeout", type=float, default=1.0, metavar="S",
+                   help="wall seconds without any reply before the link is declared lost")
+    p.add_argument("--link-loss", type=float, default=0.0, metavar="P",
+                   help="inject datagram loss on the plant link (both directions)")
+    p.add_argument("--link-dup", type=float, default=0.0, metavar="P",
+                   help="inject datagram duplication")
+    p.add_argument("--link-reorder", type=float, default=0.0, metavar="P",
+                   help="inject datagram reordering")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="write plant_truth.f64/.json, flight.tlog, plant_summary.json here")
+    return p
+
+
+def config_from_args(args: argparse.Namespace) -> PlantConfig:
+    sea = sea_state(args.sea_state, args.preset)
+    if args.hs is not None:
+        sea = type(sea)(args.hs, sea.fp_hz, sea.gamma, sea.sigma)
+    return PlantConfig(
+        sea=sea, encounter=args.encounter, seed=args.seed,
+        altimeter=AltimeterParams(args.radar_noise, args.radar_rate_noise, args.radar_bias,
+                                  args.radar_dropout),
+        cruise_speed_m_s=args.cruise_speed, initial_height_m=args.initial_height,
+        sensor_rate_hz=args.rate, physics_rate_hz=args.physics_rate)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    apply_toml_defaults(parser, argv, "plant")
+    args = parser.parse_args(argv)
+    if args.autopilot is None:
+        parser.error("--autopilot HOST:PORT is required")
+    try:
+        config = config_from_args(args)
+        faults = LinkFaults(args.link_loss, args.link_dup, args.link_reorder, args.seed)
+        if not (args.duration > 0 and args.retransmit_ms > 0 and args.link_timeout > 0):
+            raise ValueError("--duration, --retransmit-ms and --link-timeout must be > 0")
+        if args.speed is not None and not args.speed > 0:
+            raise ValueError(f"--speed must be > 0, got {args.speed}")
+    except ValueError as e:
+        print(f"sitl-plant: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    opts = RunOptions(duration_s=args.duration, autopilot_addr=args.autopilot,
+                      bind_addr=args.bind, speed=args.speed,
+                      retransmit_s=args.retransmit_ms / 1000.0, link_timeout_s=args.link_timeout,
+                      sysid=args.sysid, out_dir=args.out, faults=faults)
+    return run(config, opts)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

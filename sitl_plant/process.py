@@ -1,0 +1,178 @@
+"""The ``sitl-plant`` process loop: sockets, pacing, logging around Plant and PlantLockstep."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import socket
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from types import FrameType
+from typing import TextIO
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from seaskim.linkfaults import LinkFaults
+from seaskim.records import RecordWriter
+from seaskim.tlog import TlogWriter
+from sitl_plant.lockstep import PlantLockstep
+from sitl_plant.plant import Plant, PlantConfig
+
+TRUTH_COLUMNS = ("time_usec", "t_s", "h_m", "h_cal_m", "eta_m", "eta_dot_m_s", "d_m_s2",
+                 "thrust_n", "elevator_rad", "theta_rad", "q_rad_s", "v_m_s", "alpha_rad",
+                 "gamma_rad", "x_m")
+PLANT_COMPID = mavlink.MAV_COMP_ID_USER1
+"""Component id of the simulator on the plant link (the autopilot is component 1)."""
+
+EXIT_OK, EXIT_USAGE, EXIT_LINK_LOST, EXIT_IMPACT, EXIT_DIVERGED = 0, 2, 3, 4, 5
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    duration_s: float
+    autopilot_addr: tuple[str, int]
+    bind_addr: tuple[str, int] = ("127.0.0.1", 0)
+    speed: float | None = None  # None = lockstep as fast as possible
+    retransmit_s: float = 0.002
+    link_timeout_s: float = 1.0
+    sysid: int = 1
+    out_dir: Path | None = None
+    faults: LinkFaults | None = None
+
+
+class _Stop(Exception):
+    pass
+
+
+def _on_signal(signum: int, frame: FrameType | None) -> None:
+    raise _Stop(signal.Signals(signum).name)
+
+
+def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
+    """Fly until the duration, an impact, divergence or link loss; returns an exit code."""
+    signal.signal(signal.SIGTERM, _on_signal)
+    signal.signal(signal.SIGINT, _on_signal)
+    plant = Plant(config)
+    frame_us = round(1e6 / config.sensor_rate_hz)
+    if abs(frame_us * config.sensor_rate_hz - 1e6) > 1e-6:
+        raise ValueError(f"sensor_rate_hz={config.sensor_rate_hz}: the frame period must be a "
+                         "whole number of microseconds")
+    link = PlantLockstep(frame_us, opts.sysid, PLANT_COMPID, opts.sysid)
+    faults = opts.faults or LinkFaults()
+    in_faults = LinkFaults(faults.loss, faults.dup, faults.reorder, faults.seed + 1)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(opts.bind_addr)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+    out = opts.out_dir
+    truth = tlog = None
+    if out is not None:
+        truth = RecordWriter(out / "plant_truth", TRUTH_COLUMNS, meta={
+            "seed": config.seed, "hs_m": config.sea.hs_m, "fp_hz": config.sea.fp_hz,
+            "encounter": config.encounter})
+        tlog = TlogWriter(out / "flight.tlog")
+    n_frames = int(round(opts.duration_s * config.sensor_rate_hz))
+    outcome, code = "completed", EXIT_OK
+    frame_wall_s = (1.0 / config.sensor_rate_hz / opts.speed) if opts.speed else 0.0
+    t_wall0 = time.perf_counter()
+    print(f"sitl-plant: plant link {sock.getsockname()[0]}:{sock.getsockname()[1]} -> "
+          f"{opts.autopilot_addr[0]}:{opts.autopilot_addr[1]}, "
+          + (f"paced x{opts.speed:g}" if opts.speed else "lockstep"), file=log, flush=True)
+    last_reply_wall = time.monotonic()
+
+    def send(d: bytes) -> None:
+        for x in faults.process(d):
+            sock.sendto(x, opts.autopilot_addr)
+        if tlog is not None:
+            tlog.write_datagram(d)
+
+    k = 0
+    try:
+        for k in range(n_frames + 1):
+            m = plant.measure()
+            send(link.offer(k, m))
+            deadline = t_wall0 + (k + 1) * frame_wall_s if opts.speed else None
+            reply = None
+            sent_at = time.monotonic()
+            while reply is None:
+                now = time.monotonic()
+                if deadline is not None:
+                    wait = min(deadline - time.perf_counter(), opts.retransmit_s * 5)
+                    if wait <= 0.0:
+                        break
+                else:
+                    wait = opts.retransmit_s
+                if now - last_reply_wall > opts.link_timeout_s:
+                    raise _LinkLost(now - last_reply_wall)
+                sock.settimeout(max(wait, 1e-4))
+                try:
+                    data = sock.recv(65535)
+                except TimeoutError:
+                    if deadline is None or time.monotonic() - sent_at >= opts.retransmit_s:
+                        link.stats.retransmits += 1
+                        send(link.datagram)
+                        sent_at = time.monotonic()
+                    continue
+                for d in in_faults.process(data):
+                    if tlog is not None:
+                        tlog.write_datagram(d)
+                    got = link.accept(d)
+                    if got is not None:
+                        reply = got
+                        last_reply_wall = time.monotonic()
+            if reply is None:
+                link.stats.late_frames += 1
+            else:
+                plant.set_actuators(*reply)
+            if truth is not None:
+                tr, st = plant.truth(), plant.state
+                truth.append((k * frame_us, tr.t_s, tr.h_m, tr.h_cal_m, tr.eta_m, tr.eta_dot_m_s,
+                              tr.d_m_s2, tr.thrust_n, tr.elevator_rad, st.theta_rad, st.q_rad_s,
+                              st.v_m_s, st.theta_rad - st.gamma_rad, st.gamma_rad, st.x_m))
+            if plant.impacted:
+                outcome, code = "impact", EXIT_IMPACT
+                print(f"sitl-plant: IMPACT with the sea surface at t = {plant.t_s:.2f} s",
+                      file=log, flush=True)
+                break
+            if not (math.isfinite(plant.state.v_m_s) and 1.0 < plant.state.v_m_s < 500.0):
+                outcome, code = "diverged", EXIT_DIVERGED
+                print(f"sitl-plant: state diverged at t = {plant.t_s:.2f} s", file=log,
+                      flush=True)
+                break
+            if k < n_frames:
+                plant.advance()
+                if opts.speed:
+                    pause = t_wall0 + (k + 1) * frame_wall_s - time.perf_counter()
+                    if pause > 0:
+                        time.sleep(pause)
+    except _LinkLost as e:
+        outcome, code = "link_lost", EXIT_LINK_LOST
+        print(f"sitl-plant: LINK LOST: no reply from the autopilot for {e.args[0]:.2f} s "
+              f"(t = {plant.t_s:.2f} s)", file=log, flush=True)
+    except _Stop as e:
+        outcome, code = "stopped", 130
+        print(f"sitl-plant: stopped by {e.args[0]}", file=log, flush=True)
+    finally:
+        wall = time.perf_counter() - t_wall0
+        for w in (truth, tlog):
+            if w is not None:
+                w.close()
+        sock.close()
+    summary = {
+        "outcome": outcome, "frames": k + 1, "sim_time_s": plant.t_s, "wall_time_s": wall,
+        "rtf": plant.t_s / wall if wall > 0 else math.inf,
+        "retransmits": link.stats.retransmits, "stale_replies": link.stats.stale_replies,
+        "late_frames": link.stats.late_frames,
+        "dropped_datagrams": link.stats.counters.dropped,
+        "link_counters": asdict(link.stats.counters),
+        "injected": {"out": asdict(faults.counters), "in": asdict(in_faults.counters)},
+    }
+    if out is not None:
+        (out / "plant_summary.json").write_text(json.dumps(summary, indent=2))
+    return code
+
+
+class _LinkLost(Exception):
+    pass
