@@ -52,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="scenario: cruise before the descent (default 40)")
     p.add_argument("--descent-time", type=float, default=80.0, metavar="S",
                    help="scenario: quintic descent duration (default 80)")
-    p.add_argument("--plant-timeout", type=float, default=1.0, metavar="S",
+    p.add_argument("--plant-timeout", type=float, default=0.5, metavar="S",
                    help="wall seconds of plant silence before the link is reported lost")
     p.add_argument("--exit-on-link-loss", action="store_true",
                    help="exit with code 3 when the plant link is lost (gcs sim uses this)")

@@ -19,7 +19,7 @@ read at every step, so accepted changes take effect in flight.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 from autopilot.params import ParamSet
 from autopilot.reference import RefPoint
@@ -36,6 +36,25 @@ class Sensors(NamedTuple):
     gamma_rad: float
     theta_rad: float
     q_rad_s: float
+
+
+class SensorLike(Protocol):
+    """Anything with the fields of :class:`Sensors` (e.g. the wire's DecodedSensors)."""
+
+    @property
+    def t_s(self) -> float: ...
+    @property
+    def h_m(self) -> float: ...
+    @property
+    def hdot_m_s(self) -> float: ...
+    @property
+    def v_m_s(self) -> float: ...
+    @property
+    def gamma_rad(self) -> float: ...
+    @property
+    def theta_rad(self) -> float: ...
+    @property
+    def q_rad_s(self) -> float: ...
 
 
 class Command(NamedTuple):
@@ -96,6 +115,9 @@ class Controller:
         self.params = params
         self.model = model or AirframeParams()
         self._trim_key: float | None = None
+        self._params_version = -1
+        self._p: dict[str, float] = {}
+        self._kind = ""
         self.reset()
 
     def reset(self) -> None:
@@ -106,14 +128,14 @@ class Controller:
         self._last_radar: tuple[float, float, float] | None = None  # t, h, hdot
 
     def _trim(self) -> tuple[float, float]:
-        v0 = self.params["CRUISE_SPD"]
+        v0 = self.params["CRUISE_SPD"]  # trim is solved again only when V0 changes
         if self._trim_key != v0:
             trim = trim_level(self.model, v0)
             self._theta_d, self._thrust_trim = trim.theta_rad, trim.thrust_n
             self._trim_key = v0
         return self._theta_d, self._thrust_trim
 
-    def _radar(self, s: Sensors) -> tuple[float, float, bool]:
+    def _radar(self, s: SensorLike) -> tuple[float, float, bool]:
         """Radar h, hdot; on a dropout, the last valid sample extrapolated at its rate."""
         if math.isfinite(s.h_m) and math.isfinite(s.hdot_m_s):
             self._last_radar = (s.t_s, s.h_m, s.hdot_m_s)
@@ -123,11 +145,15 @@ class Controller:
         t0, h0, hd0 = self._last_radar
         return h0 + hd0 * (s.t_s - t0), hd0, False
 
-    def update(self, s: Sensors, ref: RefPoint, dt_s: float) -> tuple[Command, Debug]:
+    def update(self, s: SensorLike, ref: RefPoint, dt_s: float) -> tuple[Command, Debug]:
         """One control step: command for the next ``dt_s`` seconds and the debug record."""
-        p = self.params
+        if self._params_version != self.params.version:
+            self._p = dict(self.params)
+            self._kind = self.params.controller
+            self._params_version = self.params.version
+        p = self._p
         m = self.model
-        kind = p.controller
+        kind = self._kind
         theta_d, thrust_trim = self._trim()
         h, hdot, radar_ok = self._radar(s)
 

@@ -23,7 +23,7 @@ EXIT_OK, EXIT_USAGE, EXIT_LINK_LOST = 0, 2, 3
 class ProcessOptions:
     plant_bind: tuple[str, int] = ("127.0.0.1", 0)
     sysid: int = 1
-    plant_timeout_s: float = 1.0
+    plant_timeout_s: float = 0.5
     exit_on_link_loss: bool = False
     out_dir: Path | None = None
 
@@ -106,7 +106,7 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO = sys
     if opts.out_dir is not None:
         st = endpoint.stats
         (opts.out_dir / "autopilot_summary.json").write_text(json.dumps({
-            "steps": st.steps, "duplicates": st.duplicates, "resets": st.resets,
+            "steps": st.steps, "duplicates": st.duplicates, "resets": st.resets, "stale": st.stale,
             "gaps": st.gaps, "dropped_datagrams": st.counters.dropped,
             "link_counters": asdict(st.counters), "link_lost": link_lost}, indent=2))
     return code

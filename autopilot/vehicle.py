@@ -2,15 +2,16 @@
 
 ``PlantLinkEndpoint.on_datagram(bytes) -> reply bytes | None`` is the whole plant-link
 protocol: a new stamp steps the controller once; the same stamp again (a retransmit or a
-duplicate) returns the cached reply without stepping; an older stamp means the simulation was
-restarted, so the vehicle resets.
+duplicate) returns the cached reply without stepping; a slightly older stamp is a late
+(reordered) copy and is dropped. A new session id (ODOMETRY.reset_counter) or a stamp far
+in the past means a new simulation, so the vehicle resets.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from autopilot.control import Command, Controller, Debug, Sensors
+from autopilot.control import Command, Controller, Debug
 from autopilot.params import ParamSet
 from autopilot.reference import HeightReference, PaperScenario
 from seaskim import wire
@@ -20,6 +21,11 @@ DEBUG_COLUMNS = ("time_usec", "h_meas_m", "hdot_meas_m_s", "h_d_m", "hdot_d_m_s"
                  "e_h_m", "e_2u_m_s", "e_th_rad", "e_2d_rad_s", "d_hat_m_s2", "ndo_gain",
                  "lyap_ctrl", "thrust_cmd_n", "elevator_cmd_rad", "thrust_unsat_n",
                  "elevator_unsat_rad")
+
+
+STALE_WINDOW_FRAMES = 50
+"""Within one session, a stamp at most this many frames older than the last one is a late
+copy, not a restart."""
 
 
 class Vehicle:
@@ -40,9 +46,7 @@ class Vehicle:
 
     def step(self, s: DecodedSensors) -> tuple[Command, Debug]:
         ref = self.reference.at(s.t_s)
-        cmd, dbg = self.controller.update(
-            Sensors(s.t_s, s.h_m, s.hdot_m_s, s.v_m_s, s.gamma_rad, s.theta_rad, s.q_rad_s),
-            ref, self.frame_dt_s)
+        cmd, dbg = self.controller.update(s, ref, self.frame_dt_s)
         self.last = (s, cmd, dbg)
         return cmd, dbg
 
@@ -52,6 +56,7 @@ class PlantLinkStats:
     steps: int = 0
     duplicates: int = 0
     resets: int = 0
+    stale: int = 0
     gaps: int = 0
     counters: wire.LinkCounters = field(default_factory=wire.LinkCounters)
 
@@ -65,6 +70,7 @@ class PlantLinkEndpoint:
         self.frame_us = frame_us
         self.stats = PlantLinkStats()
         self._last_stamp = -1
+        self._session = -1
         self._reply = b""
         self._seq = 0
 
@@ -72,11 +78,19 @@ class PlantLinkEndpoint:
         w = wire.decode_sensor_datagram(data, self.stats.counters, self.sysid)
         if w is None:
             return None
+        if w.session != self._session and self._last_stamp >= 0:
+            self.stats.resets += 1  # the plant announced a new simulation
+            self.vehicle.reset()
+            self._last_stamp = -1
+        self._session = w.session
         if w.time_usec == self._last_stamp:
             self.stats.duplicates += 1
             return self._reply
         if w.time_usec < self._last_stamp:
-            self.stats.resets += 1
+            if self._last_stamp - w.time_usec <= STALE_WINDOW_FRAMES * self.frame_us:
+                self.stats.stale += 1  # a late (reordered) copy of an answered frame
+                return None
+            self.stats.resets += 1  # time went far backwards: a new simulation
             self.vehicle.reset()
         elif self._last_stamp >= 0 and w.time_usec != self._last_stamp + self.frame_us:
             self.stats.gaps += 1

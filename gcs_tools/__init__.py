@@ -1,1 +1,1 @@
-"""seaskim package."""
+"""Ground-side tools: `gcs sim`, `gcs fly`, `gcs reproduce` and friends (see `gcs --help`)."""

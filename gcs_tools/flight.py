@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from autopilot.control import Controller, Sensors
+from autopilot.control import Controller
 from autopilot.params import ParamSet, for_paper
 from autopilot.reference import PaperScenario
 from seaskim import wire
@@ -89,6 +89,10 @@ class FlightResult:
 def flight_metrics(series: dict[str, NDArray[np.float64]], outcome: str,
                    skip_s: float = 0.0) -> dict[str, Any]:
     """accuracy (fraction in the 3 % band), RMSE and max |h - h_d|, saturation fractions."""
+    if len(series["t_s"]) == 0:
+        return {"accuracy": 0.0, "rmse_m": math.inf, "max_error_m": math.inf,
+                "thrust_saturated_frac": 0.0, "elevator_saturated_frac": 0.0, "sim_time_s": 0.0,
+                "diverged": True, "outcome": outcome}
     sel = series["t_s"] >= skip_s
     err = series["h_m"][sel] - series["h_d_m"][sel]
     band = BAND_FRACTION * np.abs(series["h_d_m"][sel])
@@ -130,8 +134,7 @@ def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
                         m.gamma_rad, m.theta_rad, m.q_rad_s)
         s = decode_sensors(w)
         r = ref.at(s.t_s)
-        cmd, dbg = ctrl.update(Sensors(s.t_s, s.h_m, s.hdot_m_s, s.v_m_s, s.gamma_rad,
-                                       s.theta_rad, s.q_rad_s), r, dt)
+        cmd, dbg = ctrl.update(s, r, dt)
         thrust, elevator = decode_actuators(actuator_wire(w.time_usec, cmd.thrust_n,
                                                           cmd.elevator_rad))
         applied_t, applied_e = plant.set_actuators(thrust, elevator)

@@ -54,7 +54,7 @@ def register(sub: Any) -> None:
                    help="inject duplication on the plant link")
     p.add_argument("--link-reorder", type=float, default=0.0, metavar="P",
                    help="inject reordering on the plant link")
-    p.add_argument("--link-timeout", type=float, default=1.0, metavar="S",
+    p.add_argument("--link-timeout", type=float, default=0.5, metavar="S",
                    help="wall seconds of silence before either side declares the link lost")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
     p.set_defaults(func=run)
@@ -188,7 +188,16 @@ def run(args: argparse.Namespace) -> int:
                 ap_code = ap.proc.returncode
             time.sleep(0.05)
         plant_code = plant.stop()
+        if plant_code not in _PLANT_OUTCOME_CODE and ap_code is None:
+            # the plant died: give the autopilot the time to notice the silence itself
+            print(f"gcs sim: sitl-plant {_describe_exit(plant_code)}", file=sys.stderr)
+            try:
+                ap_code = ap.proc.wait(args.link_timeout + 2.0)
+            except subprocess.TimeoutExpired:
+                pass
         ap_code = ap.stop() if ap_code is None else ap_code
+        if ap_code not in (0, -signal.SIGTERM, 3):
+            print(f"gcs sim: autopilot {_describe_exit(ap_code)}", file=sys.stderr)
     except KeyboardInterrupt:
         print("gcs sim: interrupted, stopping both processes", file=sys.stderr)
         for c in children:
@@ -242,6 +251,12 @@ def _summarise(args: argparse.Namespace, out: Path, plant_code: int | None,
     if outcome == "completed":
         return EXIT_OK
     return {"link_lost": EXIT_LINK_LOST, "impact": EXIT_IMPACT}.get(outcome, EXIT_PROCESS_DIED)
+
+
+def _describe_exit(code: int | None) -> str:
+    if code is not None and code < 0:
+        return f"was killed by {signal.Signals(-code).name}"
+    return f"exited with code {code}"
 
 
 def _json_default(o: object) -> object:

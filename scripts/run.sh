@@ -5,4 +5,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 export RERUN_ANALYTICS=0
-exec .venv/bin/gcs fly "$@"
+exec .venv/bin/gcs sim --out runs/default "$@"

@@ -11,10 +11,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from functools import cached_property
 from typing import NamedTuple
 
 G_M_S2 = 9.81
 """Gravity (paper Table 3)."""
+
+
+class _Coeffs(NamedTuple):
+    """Products of AirframeParams that every force evaluation needs (precomputed once)."""
+
+    half_rho_s: float  # rho S / 2: lift = half_rho_s V^2 CL
+    half_rho_sc_over_j: float  # rho S c / (2 Jy): qdot = this V^2 Cm
+    inv_m: float
 
 
 @dataclass(frozen=True)
@@ -55,6 +64,13 @@ class AirframeParams:
                 f"thrust_max_n ({self.thrust_max_n})")
 
 
+    @cached_property
+    def _coeffs(self) -> _Coeffs:
+        rho_s = self.air_density_kg_m3 * self.wing_area_m2
+        return _Coeffs(0.5 * rho_s, 0.5 * rho_s * self.chord_m / self.pitch_inertia_kg_m2,
+                       1.0 / self.mass_kg)
+
+
 class State(NamedTuple):
     """Longitudinal state (spec section 1). Height is up; alpha = theta - gamma."""
 
@@ -70,6 +86,10 @@ class State(NamedTuple):
         return self.theta_rad - self.gamma_rad
 
 
+def _coeffs(p: AirframeParams) -> _Coeffs:
+    return p._coeffs
+
+
 def dynamic_pressure_pa(p: AirframeParams, v_m_s: float) -> float:
     """qbar = rho V^2 / 2 (Pa)."""
     return 0.5 * p.air_density_kg_m3 * v_m_s * v_m_s
@@ -77,20 +97,13 @@ def dynamic_pressure_pa(p: AirframeParams, v_m_s: float) -> float:
 
 def lift_drag_n(p: AirframeParams, v_m_s: float, alpha_rad: float) -> tuple[float, float]:
     """Lift and drag (N): L = qbar S (CL0 + CLa alpha), D = qbar S (CD0 + CDa alpha). Eq. 4."""
-    qs = dynamic_pressure_pa(p, v_m_s) * p.wing_area_m2
+    qs = _coeffs(p).half_rho_s * v_m_s * v_m_s
     return qs * (p.cl0 + p.cl_alpha * alpha_rad), qs * (p.cd0 + p.cd_alpha * alpha_rad)
 
 
-def _pitch_moment_free_n_m(p: AirframeParams, v_m_s: float, alpha_rad: float,
-                           q_rad_s: float) -> float:
-    """Pitch moment without the elevator term (N m)."""
-    qsc = dynamic_pressure_pa(p, v_m_s) * p.wing_area_m2 * p.chord_m
-    return qsc * (p.cm0 + p.cm_alpha * alpha_rad + p.cm_q * p.chord_m * q_rad_s / (2.0 * v_m_s))
-
-
-def _elevator_moment_per_rad(p: AirframeParams, v_m_s: float) -> float:
-    """dM/d(delta_e) (N m / rad)."""
-    return dynamic_pressure_pa(p, v_m_s) * p.wing_area_m2 * p.chord_m * p.cm_de
+def _cm_free(p: AirframeParams, v_m_s: float, alpha_rad: float, q_rad_s: float) -> float:
+    """Pitch-moment coefficient without the elevator: Cm0 + Cma alpha + Cmq c q / (2V)."""
+    return p.cm0 + p.cm_alpha * alpha_rad + p.cm_q * p.chord_m * q_rad_s / (2.0 * v_m_s)
 
 
 def state_derivative(p: AirframeParams, s: State | tuple[float, ...], thrust_n: float,
@@ -101,17 +114,22 @@ def state_derivative(p: AirframeParams, s: State | tuple[float, ...], thrust_n: 
     """
     _, _, v, gamma, theta, q = s
     alpha = theta - gamma
-    lift, drag = lift_drag_n(p, v, alpha)
+    c = p._coeffs
+    v2 = v * v
+    qs = c.half_rho_s * v2  # inlined lift_drag_n and _cm_free: this is the hot path
+    lift = qs * (p.cl0 + p.cl_alpha * alpha)
+    drag = qs * (p.cd0 + p.cd_alpha * alpha)
     sg, cg = math.sin(gamma), math.cos(gamma)
-    m = p.mass_kg
-    moment = _pitch_moment_free_n_m(p, v, alpha, q) + _elevator_moment_per_rad(p, v) * elevator_rad
+    qdot = c.half_rho_sc_over_j * v2 * (p.cm0 + p.cm_alpha * alpha
+                                        + p.cm_q * p.chord_m * q / (2.0 * v)
+                                        + p.cm_de * elevator_rad)
     return (
         v * cg,
         v * sg,
-        (thrust_n * math.cos(alpha) - drag) / m - G_M_S2 * sg,
-        (thrust_n * math.sin(alpha) + lift) / (m * v) - G_M_S2 * cg / v,
+        (thrust_n * math.cos(alpha) - drag) * c.inv_m - G_M_S2 * sg,
+        ((thrust_n * math.sin(alpha) + lift) * c.inv_m - G_M_S2 * cg) / v,
         q,
-        moment / p.pitch_inertia_kg_m2,
+        qdot,
     )
 
 
@@ -136,9 +154,8 @@ def height_channel(p: AirframeParams, v_m_s: float, gamma_rad: float, theta_rad:
 def pitch_channel(p: AirframeParams, v_m_s: float, gamma_rad: float, theta_rad: float,
                   q_rad_s: float) -> Channel:
     """Pitch channel, spec section 3: thetaddot = f_th + g_the delta_e (rad/s^2, per rad)."""
-    j = p.pitch_inertia_kg_m2
-    return Channel(_pitch_moment_free_n_m(p, v_m_s, theta_rad - gamma_rad, q_rad_s) / j,
-                   _elevator_moment_per_rad(p, v_m_s) / j)
+    k = _coeffs(p).half_rho_sc_over_j * v_m_s * v_m_s
+    return Channel(k * _cm_free(p, v_m_s, theta_rad - gamma_rad, q_rad_s), k * p.cm_de)
 
 
 @dataclass(frozen=True)
@@ -196,14 +213,18 @@ def trim_level(p: AirframeParams, v_m_s: float) -> Trim:
 def rk4_step(p: AirframeParams, s: State, thrust_n: float, elevator_rad: float,
              dt_s: float) -> State:
     """One classical Runge-Kutta 4 step with the inputs held over ``dt_s``."""
-    k1 = state_derivative(p, s, thrust_n, elevator_rad)
-    h2 = 0.5 * dt_s
-    s2 = tuple(a + h2 * b for a, b in zip(s, k1, strict=True))
-    k2 = state_derivative(p, s2, thrust_n, elevator_rad)
-    s3 = tuple(a + h2 * b for a, b in zip(s, k2, strict=True))
-    k3 = state_derivative(p, s3, thrust_n, elevator_rad)
-    s4 = tuple(a + dt_s * b for a, b in zip(s, k3, strict=True))
-    k4 = state_derivative(p, s4, thrust_n, elevator_rad)
-    d6 = dt_s / 6.0
-    return State(*(a + d6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                   for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4, strict=True)))
+    f = state_derivative
+    x0, x1, x2, x3, x4, x5 = s
+    h = 0.5 * dt_s
+    a0, a1, a2, a3, a4, a5 = f(p, s, thrust_n, elevator_rad)
+    b0, b1, b2, b3, b4, b5 = f(p, (x0 + h * a0, x1 + h * a1, x2 + h * a2, x3 + h * a3,
+                                   x4 + h * a4, x5 + h * a5), thrust_n, elevator_rad)
+    c0, c1, c2, c3, c4, c5 = f(p, (x0 + h * b0, x1 + h * b1, x2 + h * b2, x3 + h * b3,
+                                   x4 + h * b4, x5 + h * b5), thrust_n, elevator_rad)
+    d0, d1, d2, d3, d4, d5 = f(p, (x0 + dt_s * c0, x1 + dt_s * c1, x2 + dt_s * c2,
+                                   x3 + dt_s * c3, x4 + dt_s * c4, x5 + dt_s * c5),
+                               thrust_n, elevator_rad)
+    k = dt_s / 6.0
+    return State(x0 + k * (a0 + 2.0 * (b0 + c0) + d0), x1 + k * (a1 + 2.0 * (b1 + c1) + d1),
+                 x2 + k * (a2 + 2.0 * (b2 + c2) + d2), x3 + k * (a3 + 2.0 * (b3 + c3) + d3),
+                 x4 + k * (a4 + 2.0 * (b4 + c4) + d4), x5 + k * (a5 + 2.0 * (b5 + c5) + d5))

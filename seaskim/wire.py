@@ -6,6 +6,7 @@ plant -> autopilot, one datagram per frame:
   ODOMETRY (331)            time_usec = frame stamp (simulation time, us); the radar-relative
                             kinematics: z = -h (m, height above the local surface, NaN on a
                             dropout), vz = -hdot (m/s); q = attitude (pitch theta); pitchspeed = q;
+                            reset_counter = simulation session (a new value = a new simulation);
                             frame_id = child_frame_id = MAV_FRAME_LOCAL_FRD,
                             estimator_type = MAV_ESTIMATOR_TYPE_LIDAR (range sensor), quality 100/0
   LOCAL_POSITION_NED (32)   inertial x (along track, m), z = -h_cal (m), vx, vz (m/s): V, gamma
@@ -58,6 +59,7 @@ class SensorWire(NamedTuple):
     z_m: float  # -h_cal
     vx_m_s: float
     vz_m_s: float  # -V sin(gamma)
+    session: int = 0  # ODOMETRY.reset_counter: changes when a new simulation starts
 
 
 class DecodedSensors(NamedTuple):
@@ -152,7 +154,7 @@ def encode_sensors(w: SensorWire, seq: int, sysid: int, compid: int) -> bytes:
     # frame_id, child_frame_id, reset_counter, estimator_type, quality
     odom = _ODOM_S.pack(w.time_usec, w.x_m, 0.0, w.radar_z_m, w.q_w, 0.0, w.q_y, 0.0, w.vx_m_s,
                         0.0, w.radar_vz_m_s, 0.0, w.pitchspeed_rad_s, 0.0, *_NAN21, *_NAN21,
-                        _LOCAL_FRD, _LOCAL_FRD, 0, _LIDAR, 100 if valid else 0)
+                        _LOCAL_FRD, _LOCAL_FRD, w.session & 0xFF, _LIDAR, 100 if valid else 0)
     lpos = _LPOS_S.pack((w.time_usec // 1000) & 0xFFFFFFFF, w.x_m, 0.0, w.z_m, w.vx_m_s, 0.0,
                         w.vz_m_s)
     return (frame(_ODOM.id, _ODOM.crc_extra, odom, seq, sysid, compid)
@@ -250,7 +252,7 @@ def decode_sensor_datagram(data: bytes, counters: LinkCounters,
     if odom is None or lpos is None or (odom[0] // 1000) & 0xFFFFFFFF != lpos[0]:
         return None
     return SensorWire(odom[0], odom[3], odom[10], odom[4], odom[6], odom[12], odom[1], lpos[3],
-                      odom[8], lpos[6])
+                      odom[8], lpos[6], odom[15])
 
 
 def decode_actuator_datagram(data: bytes, counters: LinkCounters,

@@ -58,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "actuators when a reply is late; default: lockstep, as fast as possible")
     p.add_argument("--retransmit-ms", type=float, default=2.0,
                    help="re-send a frame's sensors when no reply came in this long (default 2)")
-    p.add_argument("--link-timeout", type=float, default=1.0, metavar="S",
+    p.add_argument("--link-timeout", type=float, default=0.5, metavar="S",
                    help="wall seconds without any reply before the link is declared lost")
     p.add_argument("--link-loss", type=float, default=0.0, metavar="P",
                    help="inject datagram loss on the plant link (both directions)")

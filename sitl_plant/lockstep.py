@@ -19,14 +19,17 @@ class PlantLinkStats:
     retransmits: int = 0
     stale_replies: int = 0
     late_frames: int = 0  # paced mode: frames advanced with held actuators
+    exchange_s_total: float = 0.0  # wall time from a frame's first send to its reply
     counters: wire.LinkCounters = field(default_factory=wire.LinkCounters)
 
 
 class PlantLockstep:
     """Builds sensor datagrams and matches actuator replies to the frame in flight."""
 
-    def __init__(self, frame_us: int, sysid: int, compid: int, autopilot_sysid: int) -> None:
+    def __init__(self, frame_us: int, sysid: int, compid: int, autopilot_sysid: int,
+                 session: int = 1) -> None:
         self.frame_us = frame_us
+        self.session = session
         self.sysid, self.compid = sysid, compid
         self.autopilot_sysid = autopilot_sysid
         self.stats = PlantLinkStats()
@@ -39,7 +42,8 @@ class PlantLockstep:
         self.stamp_us = frame * self.frame_us
         w = wire.sensor_wire(self.stamp_us, m.radar_h_m, m.radar_hdot_m_s, m.x_m, m.h_cal_m,
                              m.v_m_s, m.gamma_rad, m.theta_rad, m.q_rad_s)
-        self.datagram = wire.encode_sensors(w, self._seq, self.sysid, self.compid)
+        self.datagram = wire.encode_sensors(w._replace(session=self.session), self._seq,
+                                            self.sysid, self.compid)
         self._seq = (self._seq + 2) & 0xFF
         return self.datagram
 

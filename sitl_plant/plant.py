@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -34,8 +34,14 @@ class PlantConfig:
     sensor_rate_hz: float = 100.0
     physics_rate_hz: float = 100.0
     n_wave_components: int = 128
+    initial_height_above: Literal["surface", "msl"] = "surface"
+    """'surface': start initial_height_m above the local sea surface (h(0), the radar
+    height, equals it; the paper's "initial level as 0 m"); 'msl': above mean sea level."""
 
     def __post_init__(self) -> None:
+        if self.initial_height_above not in ("surface", "msl"):
+            raise ValueError("initial_height_above must be 'surface' or 'msl', got "
+                             f"{self.initial_height_above!r}")
         if self.encounter not in ENCOUNTERS:
             raise ValueError(f"encounter must be one of {ENCOUNTERS}, got {self.encounter!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
@@ -111,6 +117,8 @@ class Plant:
         self._fixed_base = -1
         self._fixed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._wave_now = self._wave_at_frame()
+        if c.initial_height_above == "surface":  # h(0) = initial height (radar), see docs
+            self.state = self.state._replace(h_cal_m=c.initial_height_m + self._wave_now[0])
 
     @property
     def t_s(self) -> float:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import secrets
 import signal
 import socket
 import sys
@@ -37,7 +38,7 @@ class RunOptions:
     bind_addr: tuple[str, int] = ("127.0.0.1", 0)
     speed: float | None = None  # None = lockstep as fast as possible
     retransmit_s: float = 0.002
-    link_timeout_s: float = 1.0
+    link_timeout_s: float = 0.5
     sysid: int = 1
     out_dir: Path | None = None
     faults: LinkFaults | None = None
@@ -60,7 +61,9 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
     if abs(frame_us * config.sensor_rate_hz - 1e6) > 1e-6:
         raise ValueError(f"sensor_rate_hz={config.sensor_rate_hz}: the frame period must be a "
                          "whole number of microseconds")
-    link = PlantLockstep(frame_us, opts.sysid, PLANT_COMPID, opts.sysid)
+    # a fresh session id per process run tells the autopilot that a new simulation started
+    link = PlantLockstep(frame_us, opts.sysid, PLANT_COMPID, opts.sysid,
+                         session=secrets.randbelow(255) + 1)
     faults = opts.faults or LinkFaults()
     in_faults = LinkFaults(faults.loss, faults.dup, faults.reorder, faults.seed + 1)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -89,10 +92,13 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
             tlog.write_datagram(d)
 
     k = 0
+    current_timeout = -1.0
     try:
         for k in range(n_frames + 1):
             m = plant.measure()
-            send(link.offer(k, m))
+            datagram = link.offer(k, m)
+            t_send = time.perf_counter()
+            send(datagram)
             deadline = t_wall0 + (k + 1) * frame_wall_s if opts.speed else None
             reply = None
             sent_at = time.monotonic()
@@ -106,7 +112,10 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
                     wait = opts.retransmit_s
                 if now - last_reply_wall > opts.link_timeout_s:
                     raise _LinkLost(now - last_reply_wall)
-                sock.settimeout(max(wait, 1e-4))
+                wait = max(wait, 1e-4)
+                if wait != current_timeout:  # settimeout is a syscall: only when it changes
+                    sock.settimeout(wait)
+                    current_timeout = wait
                 try:
                     data = sock.recv(65535)
                 except TimeoutError:
@@ -125,6 +134,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
             if reply is None:
                 link.stats.late_frames += 1
             else:
+                link.stats.exchange_s_total += time.perf_counter() - t_send
                 plant.set_actuators(*reply)
             if truth is not None:
                 tr, st = plant.truth(), plant.state
@@ -165,6 +175,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
         "rtf": plant.t_s / wall if wall > 0 else math.inf,
         "retransmits": link.stats.retransmits, "stale_replies": link.stats.stale_replies,
         "late_frames": link.stats.late_frames,
+        "exchange_us_mean": 1e6 * link.stats.exchange_s_total / max(link.stats.frames, 1),
         "dropped_datagrams": link.stats.counters.dropped,
         "link_counters": asdict(link.stats.counters),
         "injected": {"out": asdict(faults.counters), "in": asdict(in_faults.counters)},

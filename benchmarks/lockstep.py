@@ -1,0 +1,94 @@
+"""Two-process lockstep speed, measured side by side with the raw UDP floor in one run.
+
+    .venv/bin/python benchmarks/lockstep.py [--duration 708] [--json benchmarks/results/lockstep.json]
+
+- ``udp_floor_us``: median round trip of a 300-byte datagram between two Python processes
+  (blocking stdlib sockets on 127.0.0.1), the cost no lockstep can beat.
+- ``exchange_us``: mean wall time, seen by the plant, from sending a frame's sensors to having
+  the autopilot's reply (both codecs, the controller, two UDP hops).
+- ``rtf_100hz``: real-time factor of the paper flight through `gcs sim` (100 Hz physics and
+  control); ``rtf_1khz_physics``: the same with 1 kHz physics, 100 Hz control.
+Goals: rtf_100hz >= 100, exchange_us <= 4 x udp_floor_us.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _echo(port_q: mp.Queue, n: int) -> None:  # type: ignore[type-arg]
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port_q.put(s.getsockname()[1])
+    for _ in range(n):
+        data, addr = s.recvfrom(2048)
+        s.sendto(data, addr)
+
+
+def udp_floor_us(n: int = 20_000) -> float:
+    q: mp.Queue = mp.Queue()  # type: ignore[type-arg]
+    p = mp.Process(target=_echo, args=(q, n))
+    p.start()
+    port = q.get()
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    payload = bytes(300)
+    rtts = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        s.sendto(payload, ("127.0.0.1", port))
+        s.recv(2048)
+        rtts.append(time.perf_counter() - t0)
+    p.join()
+    return 1e6 * statistics.median(rtts)
+
+
+def sim(duration_s: float, physics_rate_hz: float) -> dict[str, float]:
+    with tempfile.TemporaryDirectory() as d:
+        subprocess.run([sys.executable, "-m", "gcs_tools", "sim", "--quiet", "--out", d,
+                        "--duration", str(duration_s), "--physics-rate", str(physics_rate_hz)],
+                       check=True, stdout=subprocess.DEVNULL)
+        summary = json.loads((Path(d) / "summary.json").read_text())
+        plant = json.loads((Path(d) / "plant_summary.json").read_text())
+    return {"rtf": summary["rtf"], "exchange_us": plant["exchange_us_mean"],
+            "wall_s": summary["wall_time_s"], "retransmits": summary["retransmits"]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--duration", type=float, default=708.0)
+    ap.add_argument("--json", type=Path, default=Path("benchmarks/results/lockstep.json"))
+    args = ap.parse_args()
+    floor = udp_floor_us()
+    r100 = sim(args.duration, 100.0)
+    r1k = sim(args.duration, 1000.0)
+    floor_after = udp_floor_us()
+    result = {"udp_floor_us": statistics.mean([floor, floor_after]),
+              "exchange_us": r100["exchange_us"], "rtf_100hz": r100["rtf"],
+              "rtf_1khz_physics": r1k["rtf"], "exchange_over_floor": 0.0,
+              "sim_wall_s_100hz": r100["wall_s"], "sim_wall_s_1khz": r1k["wall_s"],
+              "retransmits_100hz": r100["retransmits"], "duration_s": args.duration,
+              "udp_floor_us_before_after": [floor, floor_after]}
+    result["exchange_over_floor"] = result["exchange_us"] / result["udp_floor_us"]
+    print("| metric | value | goal |\n|---|---|---|")
+    print(f"| udp_floor_us (median RTT, 2 processes) | {result['udp_floor_us']:.1f} | |")
+    print(f"| exchange_us (plant send -> reply) | {result['exchange_us']:.1f} | "
+          f"<= {4 * result['udp_floor_us']:.1f} |")
+    print(f"| exchange / floor | {result['exchange_over_floor']:.2f} | <= 4 |")
+    print(f"| rtf_100hz | {result['rtf_100hz']:.0f} | >= 100 |")
+    print(f"| rtf_1khz_physics | {result['rtf_1khz_physics']:.0f} | |")
+    print(f"| retransmits (100 Hz run) | {result['retransmits_100hz']} | |")
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()
