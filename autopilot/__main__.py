@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from autopilot.gcs_link import load_signing_key
 from autopilot.params import BY_NAME, CONTROLLERS, ParamError, ParamSet, for_paper
 from autopilot.process import EXIT_USAGE, ProcessOptions, run
 from autopilot.reference import PaperScenario
@@ -35,6 +36,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", type=Path, help="TOML file; its [autopilot] table sets defaults")
     p.add_argument("--bind", type=parse_addr, default=("127.0.0.1", 0), metavar="HOST:PORT",
                    help="plant-link address to listen on (default 127.0.0.1, any free port)")
+    p.add_argument("--gcs-bind", type=parse_addr, default=("127.0.0.1", 14555),
+                   metavar="HOST:PORT",
+                   help="GCS link: where ground stations reach the vehicle (MAVProxy "
+                        "--master=udpout:HOST:PORT, MAVSDK udpout://HOST:PORT); default "
+                        "127.0.0.1:14555")
+    p.add_argument("--gcs-target", type=parse_addr, action="append", default=None,
+                   metavar="HOST:PORT",
+                   help="also push telemetry to this listening ground station (repeatable; "
+                        "default 127.0.0.1:14550, where QGroundControl/MAVProxy udpin listen)")
+    p.add_argument("--no-gcs", action="store_true", help="no GCS link at all")
+    p.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
+                   help="MAVLink 2 signing on the GCS link: 64 hex digits or a passphrase "
+                        "(sha256, as MAVProxy's 'signing setup'); unsigned, wrongly signed "
+                        "and replayed packets are then rejected and counted")
     p.add_argument("--sysid", type=int, default=1, help="vehicle system id (default 1)")
     p.add_argument("--controller", default="ndoab", choices=CONTROLLERS,
                    help="controller (sets CTRL_TYPE; default ndoab)")
@@ -77,8 +92,19 @@ def main(argv: list[str] | None = None) -> int:
     except (ParamError, ValueError) as e:
         print(f"autopilot: error: {e}", file=sys.stderr)
         return EXIT_USAGE
+    try:
+        key = load_signing_key(args.signing_key) if args.signing_key else None
+    except (OSError, ValueError) as e:
+        print(f"autopilot: error: --signing-key: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    if not 1 <= args.sysid <= 255:
+        print(f"autopilot: error: --sysid must be 1-255, got {args.sysid}", file=sys.stderr)
+        return EXIT_USAGE
     vehicle = Vehicle(params, scenario, frame_us * 1e-6)
+    targets = tuple(args.gcs_target) if args.gcs_target is not None else (("127.0.0.1", 14550),)
     opts = ProcessOptions(plant_bind=args.bind, sysid=args.sysid,
+                          gcs_bind=None if args.no_gcs else args.gcs_bind,
+                          gcs_targets=() if args.no_gcs else targets, signing_key=key,
                           plant_timeout_s=args.plant_timeout,
                           exit_on_link_loss=args.exit_on_link_loss, out_dir=args.out)
     return run(vehicle, frame_us, opts)

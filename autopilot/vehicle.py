@@ -9,6 +9,7 @@ in the past means a new simulation, so the vehicle resets.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from autopilot.control import Command, Controller, Debug
@@ -28,8 +29,18 @@ STALE_WINDOW_FRAMES = 50
 copy, not a restart."""
 
 
+MODES: dict[str, int] = {"AUTO": 10, "GUIDED": 15}
+"""Flight modes and their HEARTBEAT custom_mode numbers (ArduPlane's numbers for the same
+modes, so MAVProxy's fixed-wing mode table shows them by name). AUTO flies the scenario
+profile; GUIDED holds the last commanded height."""
+
+
+class CommandRefused(ValueError):
+    """An altitude or mode request the vehicle will not take (the message says why)."""
+
+
 class Vehicle:
-    """Controller + height reference, stepped once per sensor frame."""
+    """Controller + height reference, stepped once per sensor frame; takes GCS requests."""
 
     def __init__(self, params: ParamSet, scenario: PaperScenario, frame_dt_s: float) -> None:
         self.params = params
@@ -37,18 +48,63 @@ class Vehicle:
         self.frame_dt_s = frame_dt_s
         self.controller = Controller(params)
         self.reference: HeightReference = scenario.reference()
+        self.mode = "AUTO"
         self.last: tuple[DecodedSensors, Command, Debug] | None = None
+        self.events: list[tuple[float, str]] = []  # (sim time, text) for STATUSTEXT / logs
+
+    @property
+    def t_s(self) -> float:
+        """Simulation time of the last sensor frame (0 before the first)."""
+        return self.last[0].t_s if self.last else 0.0
 
     def reset(self) -> None:
         self.controller.reset()
         self.reference = self.scenario.reference()
+        self.mode = "AUTO"
         self.last = None
+        self.events.append((0.0, "simulation (re)started: controller and reference reset"))
 
     def step(self, s: DecodedSensors) -> tuple[Command, Debug]:
         ref = self.reference.at(s.t_s)
         cmd, dbg = self.controller.update(s, ref, self.frame_dt_s)
         self.last = (s, cmd, dbg)
         return cmd, dbg
+
+    def command_height(self, h_m: float) -> float:
+        """Fly to height ``h_m`` above the surface along a smooth quintic (switches to GUIDED).
+
+        Raises CommandRefused for NaN/inf or a height outside [ALT_FLOOR, ALT_CEIL]; then
+        nothing changes. Returns the manoeuvre's duration (s). Repeating a command is harmless.
+        """
+        p = self.params
+        if not math.isfinite(h_m):
+            raise CommandRefused(f"altitude {h_m!r} is not a finite number")
+        if not p["ALT_FLOOR"] <= h_m <= p["ALT_CEIL"]:
+            raise CommandRefused(f"altitude {h_m:g} m outside [{p['ALT_FLOOR']:g}, "
+                                 f"{p['ALT_CEIL']:g}] m (ALT_FLOOR/ALT_CEIL)")
+        was = self.reference.target_h_m
+        duration = self.reference.retarget(self.t_s, h_m, p["ALT_RATE_MAX"])
+        if self.mode != "GUIDED":
+            self.mode = "GUIDED"
+            self.events.append((self.t_s, "mode GUIDED"))
+        if was != h_m:
+            self.events.append((self.t_s, f"new height {h_m:g} m, reached in {duration:.0f} s"))
+        return duration
+
+    def set_mode(self, mode: str) -> None:
+        """AUTO: rejoin the scenario's final height smoothly; GUIDED: hold the current target."""
+        if mode not in MODES:
+            raise CommandRefused(f"unknown mode {mode!r} (modes: {', '.join(MODES)})")
+        if mode == self.mode:
+            return
+        if mode == "AUTO":
+            self.reference.retarget(self.t_s, self.scenario.final_h_m, self.params["ALT_RATE_MAX"])
+        self.mode = mode
+        self.events.append((self.t_s, f"mode {mode}"))
+
+    @property
+    def target_h_m(self) -> float:
+        return self.reference.target_h_m
 
 
 @dataclass

@@ -7,6 +7,7 @@ import json
 import math
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -46,6 +47,12 @@ def register(sub: Any) -> None:
                                                             "(default: a free one)")
     p.add_argument("--autopilot-port", type=int, default=0,
                    help="plant-link port of the autopilot (default: a free one)")
+    p.add_argument("--gcs-port", type=int, default=None, metavar="PORT",
+                   help="the autopilot's GCS link port on 127.0.0.1 (ground stations connect "
+                        "with udpout:127.0.0.1:PORT); default 14555, or a free port if that "
+                        "one is taken")
+    p.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
+                   help="sign the GCS link with this key file (see autopilot --help)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="autopilot parameter override (repeatable)")
     p.add_argument("--link-loss", type=float, default=0.0, metavar="P",
@@ -111,6 +118,21 @@ class _Child:
         return int(self.proc.returncode)
 
 
+def _gcs_port(requested: int | None, default: int = 14555) -> int:
+    """The requested port, else 14555 when free, else any free port (several sims at once)."""
+    if requested is not None:
+        return requested
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        probe.bind(("127.0.0.1", default))
+        return default
+    except OSError:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+    finally:
+        probe.close()
+
+
 def _argv(module: str) -> list[str]:
     return [sys.executable, "-m", module]
 
@@ -163,6 +185,9 @@ def run(args: argparse.Namespace) -> int:
         "--paper-gains", str(args.sea_state), "--rate", str(args.rate), "--out", str(out),
         "--exit-on-link-loss", "--plant-timeout", str(args.link_timeout)]
     ap_argv += [a for k, v in params.items() if k != "CTRL_TYPE" for a in ("--param", f"{k}={v}")]
+    ap_argv += ["--gcs-bind", f"127.0.0.1:{_gcs_port(args.gcs_port)}"]
+    if args.signing_key is not None:
+        ap_argv += ["--signing-key", str(args.signing_key)]
     t0 = time.perf_counter()
     children: list[_Child] = []
     plant_code = ap_code = None
@@ -170,7 +195,10 @@ def run(args: argparse.Namespace) -> int:
         ap = _Child("autopilot", ap_argv, args.quiet)
         children.append(ap)
         ready = ap.read_ready(30.0)
-        ap_addr = ready.split("plant_link=", 1)[1]
+        fields = dict(f.split("=", 1) for f in ready.split()[1:])
+        ap_addr = fields["plant_link"]
+        print(f"gcs sim: vehicle GCS link on {fields.get('gcs_link')} (e.g. gcs alt 20 --wait"
+              f" --connect udpout:{fields.get('gcs_link')})", file=sys.stderr, flush=True)
         plant_argv = _argv("sitl_plant") + [
             "--autopilot", ap_addr, "--bind", f"127.0.0.1:{args.plant_port}",
             "--sea-state", str(args.sea_state), "--preset", args.preset,

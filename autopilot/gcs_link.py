@@ -1,0 +1,470 @@
+"""The autopilot as a MAVLink vehicle on the GCS link, without sockets (style rule 2).
+
+``GcsLink.on_datagram(bytes, now)`` parses what a ground station sent and returns the reply
+datagrams; ``GcsLink.telemetry(now)`` returns the streams that are due. Time ``now`` is wall
+clock (monotonic seconds): heartbeats and link timeouts run in wall time even when the
+simulation runs faster. docs/protocol.md ("GCS link") lists every message.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import struct
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.params import BY_NAME, TABLE, ParamError
+from autopilot.vehicle import MODES, CommandRefused, Vehicle
+
+M = mavlink
+HOME_LAT_DEG, HOME_LON_DEG = 43.0, 5.0
+"""Home (where x = 0): lat/lon only place the track on a map; x runs due north."""
+_M_PER_DEG_LAT = 111_320.0
+
+# Default stream rates (Hz); SET_MESSAGE_INTERVAL changes them.
+DEFAULT_RATES_HZ: dict[int, float] = {
+    M.MAVLINK_MSG_ID_HEARTBEAT: 1.0,
+    M.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
+    M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
+    M.MAVLINK_MSG_ID_HOME_POSITION: 0.5,
+    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 10.0,
+    M.MAVLINK_MSG_ID_ALTITUDE: 10.0,
+    M.MAVLINK_MSG_ID_VFR_HUD: 4.0,
+    M.MAVLINK_MSG_ID_ATTITUDE: 10.0,
+    M.MAVLINK_MSG_ID_DISTANCE_SENSOR: 10.0,
+    M.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: 5.0,
+}
+_NVF_NAMES = ("DHAT", "NDO_L", "LYAP", "ETA_EST", "H_D")
+_MAX_RATE_HZ = 200.0
+
+
+def load_signing_key(path: Path) -> bytes:
+    """32-byte key from a file: 64 hex digits, or a passphrase (sha256, as MAVProxy's
+    ``signing setup``)."""
+    text = path.read_text().strip()
+    if not text:
+        raise ValueError(f"signing key file {path} is empty")
+    try:
+        raw = bytes.fromhex(text)
+        if len(raw) == 32:
+            return raw
+    except ValueError:
+        pass
+    return hashlib.sha256(text.encode()).digest()
+
+
+class _Sink:
+    """File-like object pymavlink writes packed frames into."""
+
+    def __init__(self) -> None:
+        self.out: list[bytes] = []
+
+    def write(self, data: bytes) -> None:
+        self.out.append(bytes(data))
+
+
+@dataclass
+class GcsCounters:
+    received: int = 0
+    bad_data: int = 0
+    bad_signature: int = 0
+    unsigned_rejected: int = 0
+    wrong_target: int = 0
+    commands: int = 0
+    commands_accepted: int = 0
+    commands_refused: int = 0
+    by_reason: dict[str, int] = field(default_factory=dict)
+
+    def drop(self, reason: str) -> None:
+        self.by_reason[reason] = self.by_reason.get(reason, 0) + 1
+
+
+class GcsLink:
+    """See module doc. One instance serves all ground stations on the link."""
+
+    def __init__(self, vehicle: Vehicle, sysid: int = 1, compid: int = 1,
+                 signing_key: bytes | None = None, heartbeat_timeout_s: float = 5.0) -> None:
+        self.vehicle = vehicle
+        self.sysid, self.compid = sysid, compid
+        self._sink = _Sink()
+        self.mav = M.MAVLink(self._sink, srcSystem=sysid, srcComponent=compid)
+        self.mav.robust_parsing = True
+        self.signing = signing_key is not None
+        if signing_key is not None:
+            self.mav.signing.secret_key = signing_key
+            self.mav.signing.sign_outgoing = True
+            self.mav.signing.link_id = 0
+            self.mav.signing.allow_unsigned_callback = lambda mav, msg_id: False
+            self.mav.signing.timestamp = _signing_timestamp_now()
+        self.counters = GcsCounters()
+        self.intervals_s = {k: 1.0 / v for k, v in DEFAULT_RATES_HZ.items()}
+        self._next_due: dict[int, float] = {}
+        self._param_queue: list[int] = []
+        self._events_sent = 0
+        self._heartbeat_timeout_s = heartbeat_timeout_s
+        self.last_gcs_heartbeat: float | None = None
+        self.gcs_connected = False
+        self.log: list[str] = []  # human-readable event log (for the process's stderr)
+        self._handlers: dict[int, Callable[[Any, float], None]] = {
+            M.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
+            M.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self._on_param_request_list,
+            M.MAVLINK_MSG_ID_PARAM_REQUEST_READ: self._on_param_request_read,
+            M.MAVLINK_MSG_ID_PARAM_SET: self._on_param_set,
+            M.MAVLINK_MSG_ID_COMMAND_LONG: self._on_command,
+            M.MAVLINK_MSG_ID_COMMAND_INT: self._on_command,
+            M.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT: self._on_position_target,
+            M.MAVLINK_MSG_ID_MISSION_ITEM: self._on_mission_item,
+            M.MAVLINK_MSG_ID_MISSION_ITEM_INT: self._on_mission_item,
+            M.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self._on_mission_request_list,
+            M.MAVLINK_MSG_ID_MISSION_COUNT: self._on_mission_count,
+            M.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
+            M.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode_msg,
+        }
+
+    # ------------------------------------------------------------------ input
+    def on_datagram(self, data: bytes, now: float) -> list[bytes]:
+        """Handle one datagram from a ground station; returns the reply frames."""
+        try:
+            msgs = self.mav.parse_buffer(data) or []
+        except M.MAVError as e:  # robust_parsing makes this rare
+            self.counters.bad_data += 1
+            self.counters.drop(str(e)[:40])
+            msgs = []
+        for msg in msgs:
+            self._dispatch(msg, now)
+        return self._take()
+
+    def _dispatch(self, msg: Any, now: float) -> None:
+        if msg.get_type() == "BAD_DATA":
+            reason = str(getattr(msg, "reason", "bad data"))
+            if "signature" in reason.lower():
+                self.counters.bad_signature += 1
+            else:
+                self.counters.bad_data += 1
+            self.counters.drop(reason[:40])
+            return
+        self.counters.received += 1
+        handler = self._handlers.get(msg.get_msgId())
+        if handler is None:
+            return
+        ts = getattr(msg, "target_system", None)
+        if ts is not None and ts not in (0, self.sysid):
+            self.counters.wrong_target += 1
+            return
+        tc = getattr(msg, "target_component", None)
+        if tc is not None and tc not in (0, self.compid):
+            self.counters.wrong_target += 1
+            return
+        handler(msg, now)
+
+    def _send(self, msg: Any) -> None:
+        self.mav.send(msg)
+
+    def _take(self) -> list[bytes]:
+        out = self._sink.out
+        self._sink.out = []
+        return out
+
+    def statustext(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
+        self.log.append(text)
+        self._send(M.MAVLink_statustext_message(severity, text[:50].encode()))
+
+    # --------------------------------------------------------------- handlers
+    def _on_heartbeat(self, msg: Any, now: float) -> None:
+        if msg.type == M.MAV_TYPE_GCS or msg.get_srcComponent() != self.compid:
+            if not self.gcs_connected:
+                self.log.append(f"ground station {msg.get_srcSystem()}/"
+                                f"{msg.get_srcComponent()} connected")
+            self.last_gcs_heartbeat = now
+            self.gcs_connected = True
+
+    def _param_value(self, index: int) -> Any:
+        p = TABLE[index]
+        return M.MAVLink_param_value_message(p.name.encode(), self.vehicle.params[p.name],
+                                             M.MAV_PARAM_TYPE_REAL32, len(TABLE), index)
+
+    def _on_param_request_list(self, msg: Any, now: float) -> None:
+        self._param_queue = list(range(len(TABLE)))  # streamed by telemetry(), not at once
+
+    def _on_param_request_read(self, msg: Any, now: float) -> None:
+        index = msg.param_index
+        if index < 0:
+            name = _param_id(msg.param_id)
+            if name not in BY_NAME:
+                self.statustext(f"unknown parameter {name}", M.MAV_SEVERITY_WARNING)
+                return
+            index = next(i for i, p in enumerate(TABLE) if p.name == name)
+        if not 0 <= index < len(TABLE):
+            self.statustext(f"parameter index {index} out of range", M.MAV_SEVERITY_WARNING)
+            return
+        self._send(self._param_value(index))
+
+    def _on_param_set(self, msg: Any, now: float) -> None:
+        name = _param_id(msg.param_id)
+        if name not in BY_NAME:
+            self.statustext(f"param set refused: unknown parameter {name}",
+                            M.MAV_SEVERITY_WARNING)
+            return
+        index = next(i for i, p in enumerate(TABLE) if p.name == name)
+        try:
+            old = self.vehicle.params[name]
+            new = self.vehicle.params.set(name, float(msg.param_value))
+            if new != old:
+                self.statustext(f"param {name} {old:g} -> {new:g}")
+        except ParamError as e:
+            self.statustext(f"param set refused: {e}", M.MAV_SEVERITY_WARNING)
+        self._send(self._param_value(index))  # the value now in force (unchanged if refused)
+
+    def _ack(self, msg: Any, result: int) -> None:
+        self.counters.commands += 1
+        if result == M.MAV_RESULT_ACCEPTED:
+            self.counters.commands_accepted += 1
+        else:
+            self.counters.commands_refused += 1
+        self._send(M.MAVLink_command_ack_message(
+            msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
+
+    def _height(self, msg: Any, h_m: float, what: str) -> int:
+        try:
+            self.vehicle.command_height(h_m)
+        except CommandRefused as e:
+            self.statustext(f"{what} refused: {e}", M.MAV_SEVERITY_WARNING)
+            return int(M.MAV_RESULT_DENIED)
+        return int(M.MAV_RESULT_ACCEPTED)
+
+    def _on_command(self, msg: Any, now: float) -> None:
+        c = msg.command
+        is_int = msg.get_msgId() == M.MAVLINK_MSG_ID_COMMAND_INT
+        if c == M.MAV_CMD_DO_CHANGE_ALTITUDE:
+            self._ack(msg, self._height(msg, float(msg.param1), "DO_CHANGE_ALTITUDE"))
+        elif c == M.MAV_CMD_DO_REPOSITION:
+            alt = float(msg.z) if is_int else float(msg.param7)
+            self._ack(msg, self._height(msg, alt, "DO_REPOSITION"))
+        elif c == M.MAV_CMD_DO_SET_MODE:
+            self._ack(msg, self._set_mode(int(msg.param1), int(msg.param2), int(msg.param3)))
+        elif c in (M.MAV_CMD_REQUEST_MESSAGE, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES):
+            msg_id = (int(msg.param1) if c == M.MAV_CMD_REQUEST_MESSAGE
+                      else M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+            reply = self._one_off(msg_id)
+            self._ack(msg, M.MAV_RESULT_ACCEPTED if reply is not None else M.MAV_RESULT_DENIED)
+            if reply is not None:
+                self._send(reply)
+        elif c == M.MAV_CMD_SET_MESSAGE_INTERVAL:
+            self._ack(msg, self._set_interval(int(msg.param1), float(msg.param2)))
+        elif c == M.MAV_CMD_COMPONENT_ARM_DISARM:
+            # always armed in flight: arming is accepted, disarming mid-air is refused
+            self._ack(msg, M.MAV_RESULT_ACCEPTED if msg.param1 == 1 else M.MAV_RESULT_DENIED)
+        else:
+            self._ack(msg, M.MAV_RESULT_UNSUPPORTED)
+
+    def _set_interval(self, msg_id: int, interval_us: float) -> int:
+        if msg_id not in DEFAULT_RATES_HZ or not math.isfinite(interval_us):
+            return int(M.MAV_RESULT_DENIED)
+        if interval_us == -1:
+            self.intervals_s.pop(msg_id, None)
+        elif interval_us == 0:
+            self.intervals_s[msg_id] = 1.0 / DEFAULT_RATES_HZ[msg_id]
+        elif interval_us > 0:
+            self.intervals_s[msg_id] = max(interval_us * 1e-6, 1.0 / _MAX_RATE_HZ)
+        else:
+            return int(M.MAV_RESULT_DENIED)
+        self._next_due.pop(msg_id, None)
+        return int(M.MAV_RESULT_ACCEPTED)
+
+    def _set_mode(self, base_mode: int, custom_mode: int, custom_sub_mode: int = 0) -> int:
+        name = _mode_name(base_mode, custom_mode, custom_sub_mode)
+        if name is None:
+            self.statustext(f"mode {custom_mode} unsupported (AUTO=10, GUIDED=15)",
+                            M.MAV_SEVERITY_WARNING)
+            return int(M.MAV_RESULT_DENIED)
+        self.vehicle.set_mode(name)
+        return int(M.MAV_RESULT_ACCEPTED)
+
+    def _on_set_mode_msg(self, msg: Any, now: float) -> None:
+        self._set_mode(msg.base_mode, msg.custom_mode)
+
+    def _on_position_target(self, msg: Any, now: float) -> None:
+        if msg.type_mask & M.POSITION_TARGET_TYPEMASK_Z_IGNORE:
+            return
+        self._height(msg, float(msg.alt), "SET_POSITION_TARGET_GLOBAL_INT")
+
+    def _on_mission_item(self, msg: Any, now: float) -> None:
+        mission_type = getattr(msg, "mission_type", 0)
+        if msg.current in (2, 3):  # guided goto (2) / change altitude (3)
+            result = self._height(msg, float(msg.z), "MISSION_ITEM")
+            code = (M.MAV_MISSION_ACCEPTED if result == M.MAV_RESULT_ACCEPTED
+                    else M.MAV_MISSION_DENIED)
+        else:
+            code = M.MAV_MISSION_UNSUPPORTED
+        self._send(M.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                 code, mission_type))
+
+    def _on_mission_request_list(self, msg: Any, now: float) -> None:
+        self._send(M.MAVLink_mission_count_message(
+            msg.get_srcSystem(), msg.get_srcComponent(), 0, getattr(msg, "mission_type", 0)))
+
+    def _on_mission_count(self, msg: Any, now: float) -> None:
+        code = M.MAV_MISSION_ACCEPTED if msg.count == 0 else M.MAV_MISSION_UNSUPPORTED
+        self._send(M.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                 code, getattr(msg, "mission_type", 0)))
+
+    def _on_ftp(self, msg: Any, now: float) -> None:
+        """Refuse every MAVFTP request at once (NAK, FileNotFound) so clients fall back to the
+        parameter protocol."""
+        req = bytes(msg.payload)
+        seq = struct.unpack_from("<H", req, 0)[0] if len(req) >= 2 else 0
+        session = req[2] if len(req) > 2 else 0
+        opcode = req[3] if len(req) > 3 else 0
+        nak = bytearray(251)
+        struct.pack_into("<HBBBBB", nak, 0, (seq + 1) & 0xFFFF, session, 129, 1, opcode, 0)
+        nak[12] = 10  # MAVFTP error FileNotFound
+        self._send(M.MAVLink_file_transfer_protocol_message(
+            0, msg.get_srcSystem(), msg.get_srcComponent(), list(nak)))
+
+    # -------------------------------------------------------------- telemetry
+    def _one_off(self, msg_id: int) -> Any | None:
+        if msg_id == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            caps = (M.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                    | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                    | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+                    | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT)
+            major, minor, patch = (_version() + [0, 0, 0])[:3]
+            sw = (major << 24) | (minor << 16) | (patch << 8) | 0xFF
+            return M.MAVLink_autopilot_version_message(caps, sw, 0, 0, 0, [0] * 8, [0] * 8,
+                                                       [0] * 8, 0, 0, self.sysid, [0] * 18)
+        if msg_id in DEFAULT_RATES_HZ or msg_id == M.MAVLINK_MSG_ID_PARAM_VALUE:
+            return self._build(msg_id)
+        return None
+
+    def telemetry(self, now: float) -> list[bytes]:
+        """Frames due at wall time ``now`` (streams, parameter stream, new events)."""
+        if self.gcs_connected and self.last_gcs_heartbeat is not None and \
+                now - self.last_gcs_heartbeat > self._heartbeat_timeout_s:
+            self.gcs_connected = False
+            self.log.append("ground station link lost (no heartbeat)")
+        for msg_id, interval in self.intervals_s.items():
+            due = self._next_due.get(msg_id, now)
+            if now >= due:
+                built = self._build(msg_id)
+                if built is not None:
+                    for m in built if isinstance(built, list) else [built]:
+                        self._send(m)
+                self._next_due[msg_id] = max(due + interval, now)
+        for _ in range(min(len(self._param_queue), 10)):
+            self._send(self._param_value(self._param_queue.pop(0)))
+        events = self.vehicle.events
+        while self._events_sent < len(events):
+            self.statustext(events[self._events_sent][1])
+            self._events_sent += 1
+        return self._take()
+
+    def next_due(self) -> float:
+        return min(self._next_due.values(), default=0.0)
+
+    def _build(self, msg_id: int) -> Any:
+        v = self.vehicle
+        last = v.last
+        boot_ms = int(v.t_s * 1000) & 0xFFFFFFFF
+        if msg_id == M.MAVLINK_MSG_ID_HEARTBEAT:
+            base = (M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_SAFETY_ARMED
+                    | M.MAV_MODE_FLAG_HIL_ENABLED
+                    | (M.MAV_MODE_FLAG_AUTO_ENABLED if v.mode == "AUTO"
+                       else M.MAV_MODE_FLAG_GUIDED_ENABLED))
+            state = M.MAV_STATE_ACTIVE if last else M.MAV_STATE_STANDBY
+            return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, M.MAV_AUTOPILOT_GENERIC,
+                                               base, MODES[v.mode], state, 3)
+        if msg_id == M.MAVLINK_MSG_ID_SYS_STATUS:
+            sensors = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_LASER_POSITION
+                       | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL)
+            return M.MAVLink_sys_status_message(sensors, sensors, sensors if last else 0, 0,
+                                                0, -1, -1, 0, 0, 0, 0, 0, 0)
+        if msg_id == M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+            return M.MAVLink_extended_sys_state_message(
+                M.MAV_VTOL_STATE_UNDEFINED,
+                M.MAV_LANDED_STATE_IN_AIR if last else M.MAV_LANDED_STATE_ON_GROUND)
+        if msg_id == M.MAVLINK_MSG_ID_HOME_POSITION:
+            return M.MAVLink_home_position_message(
+                int(HOME_LAT_DEG * 1e7), int(HOME_LON_DEG * 1e7), 0, 0.0, 0.0, 0.0,
+                [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 0)
+        if last is None:
+            return None
+        s, cmd, dbg = last
+        if msg_id == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+            lat = HOME_LAT_DEG + s.x_m / _M_PER_DEG_LAT
+            vx = s.v_m_s * math.cos(s.gamma_rad)
+            vz = -s.v_m_s * math.sin(s.gamma_rad)
+            return M.MAVLink_global_position_int_message(
+                boot_ms, int(lat * 1e7), int(HOME_LON_DEG * 1e7), _mm(s.h_cal_m),
+                _mm(s.h_cal_m), _cm(vx), 0, _cm(vz), 0)
+        if msg_id == M.MAVLINK_MSG_ID_ALTITUDE:
+            radar = s.h_m if math.isfinite(s.h_m) else math.nan
+            return M.MAVLink_altitude_message(
+                int(s.t_s * 1e6), s.h_cal_m, s.h_cal_m, s.h_cal_m, s.h_cal_m,
+                s.h_cal_m - radar, radar)
+        if msg_id == M.MAVLINK_MSG_ID_VFR_HUD:
+            throttle = int(round(100 * cmd.thrust_n / v.params["THR_MAX"]))
+            return M.MAVLink_vfr_hud_message(s.v_m_s, s.v_m_s * math.cos(s.gamma_rad), 0,
+                                             max(0, min(100, throttle)), s.h_cal_m,
+                                             s.v_m_s * math.sin(s.gamma_rad))
+        if msg_id == M.MAVLINK_MSG_ID_ATTITUDE:
+            return M.MAVLink_attitude_message(boot_ms, 0.0, s.theta_rad, 0.0, 0.0, s.q_rad_s,
+                                              0.0)
+        if msg_id == M.MAVLINK_MSG_ID_DISTANCE_SENSOR:
+            cm = int(round(s.h_m * 100)) if math.isfinite(s.h_m) else 65535
+            return M.MAVLink_distance_sensor_message(
+                boot_ms, 20, 50000, max(0, min(65535, cm)), M.MAV_DISTANCE_SENSOR_RADAR, 0,
+                M.MAV_SENSOR_ROTATION_PITCH_270, 255)
+        if msg_id == M.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT:
+            values = (dbg.d_hat_m_s2, dbg.ndo_gain, dbg.lyap_ctrl, s.h_cal_m - s.h_m, dbg.h_d_m)
+            return [M.MAVLink_named_value_float_message(boot_ms, n.encode(), float(x))
+                    for n, x in zip(_NVF_NAMES, values, strict=True)]
+        return None
+
+
+def _mode_name(base_mode: int, custom_mode: int, custom_sub_mode: int) -> str | None:
+    """Our mode for a DO_SET_MODE / SET_MODE request (ArduPlane numbers, or PX4's encoding
+    that MAVSDK uses with a generic autopilot)."""
+    for name, number in MODES.items():
+        if custom_mode == number:
+            return name
+    main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+    if main == 0 and custom_sub_mode:
+        main, sub = custom_mode, custom_sub_mode
+    if main == 4 and sub == 4:  # PX4 AUTO.MISSION
+        return "AUTO"
+    if main == 4 and sub in (2, 3):  # PX4 AUTO.TAKEOFF-free hold / loiter
+        return "GUIDED"
+    return None
+
+
+def _param_id(raw: Any) -> str:
+    if isinstance(raw, bytes):
+        raw = raw.decode(errors="replace")
+    return str(raw).split("\x00", 1)[0]
+
+
+def _mm(x_m: float) -> int:
+    return int(round(x_m * 1000)) if math.isfinite(x_m) else 0
+
+
+def _cm(x_m_s: float) -> int:
+    return max(-32768, min(32767, int(round(x_m_s * 100)))) if math.isfinite(x_m_s) else 0
+
+
+def _version() -> list[int]:
+    try:
+        return [int(x) for x in metadata.version("seaskim").split(".")[:3]]
+    except (metadata.PackageNotFoundError, ValueError):
+        return [0, 0, 0]
+
+
+def _signing_timestamp_now() -> int:
+    """MAVLink signing time: 10 us units since 2015-01-01."""
+    return int((time.time() - 1420070400) * 100_000)
