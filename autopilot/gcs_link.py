@@ -60,6 +60,26 @@ def load_signing_key(path: Path) -> bytes:
     return hashlib.sha256(text.encode()).digest()
 
 
+class _SigningMAVLink(mavlink.MAVLink):
+    """pymavlink's MAVLink with one change to signature checking: a packet's timestamp is
+    recorded for its stream only once its signature is verified. Upstream records it first,
+    so a forged packet with a far-future timestamp would make the genuine ground station's
+    next packets look like replays (a denial of service)."""
+
+    def check_signature(self, msgbuf: bytearray, srcSystem: int, srcComponent: int) -> bool:
+        streams = self.signing.stream_timestamps
+        link_id = msgbuf[-13]
+        key = (link_id, srcSystem, srcComponent)
+        before = streams.get(key)
+        ok = bool(super().check_signature(msgbuf, srcSystem, srcComponent))
+        if not ok:
+            if before is None:
+                streams.pop(key, None)
+            else:
+                streams[key] = before
+        return ok
+
+
 class _Sink:
     """File-like object pymavlink writes packed frames into."""
 
@@ -94,7 +114,7 @@ class GcsLink:
         self.vehicle = vehicle
         self.sysid, self.compid = sysid, compid
         self._sink = _Sink()
-        self.mav = M.MAVLink(self._sink, srcSystem=sysid, srcComponent=compid)
+        self.mav = _SigningMAVLink(self._sink, srcSystem=sysid, srcComponent=compid)
         self.mav.robust_parsing = True
         self.signing = signing_key is not None
         if signing_key is not None:
