@@ -27,6 +27,7 @@ class Quintic:
     t0_s: float
     duration_s: float
     c: tuple[float, float, float, float, float, float]
+    h1_m: float = math.nan  # the exact end height (the polynomial gives it to ~1e-14 m)
 
     @staticmethod
     def joining(t0_s: float, duration_s: float, start: RefPoint, h1_m: float) -> Quintic:
@@ -41,14 +42,14 @@ class Quintic:
         c3 = (10 * dh - 4 * dv * T + 0.5 * da * T * T) / T**3
         c4 = (-15 * dh + 7 * dv * T - da * T * T) / T**4
         c5 = (6 * dh - 3 * dv * T + 0.5 * da * T * T) / T**5
-        return Quintic(t0_s, T, (h0, v0, 0.5 * a0, c3, c4, c5))
+        return Quintic(t0_s, T, (h0, v0, 0.5 * a0, c3, c4, c5), h1_m)
 
     def at(self, t_s: float) -> RefPoint:
         tau = min(max(t_s - self.t0_s, 0.0), self.duration_s)
         c0, c1, c2, c3, c4, c5 = self.c
         h = c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
         if t_s - self.t0_s >= self.duration_s:
-            return RefPoint(h, 0.0, 0.0)
+            return RefPoint(self.h1_m if math.isfinite(self.h1_m) else h, 0.0, 0.0)
         v = c1 + tau * (2 * c2 + tau * (3 * c3 + tau * (4 * c4 + tau * 5 * c5)))
         a = 2 * c2 + tau * (6 * c3 + tau * (12 * c4 + tau * 20 * c5))
         return RefPoint(h, v, a)
@@ -66,7 +67,7 @@ class HeightReference:
     @property
     def target_h_m(self) -> float:
         """Where the reference comes to rest."""
-        return self._segments[-1].at(math.inf).h_m if self._segments else self._initial
+        return self._segments[-1].h1_m if self._segments else self._initial
 
     def at(self, t_s: float) -> RefPoint:
         for seg in reversed(self._segments):
@@ -91,13 +92,15 @@ class HeightReference:
         """
         if not (math.isfinite(h1_m) and mean_rate_m_s > 0.0):
             raise ValueError("need a finite target and a positive rate")
-        if self._segments and self.target_h_m == h1_m and self._segments[-1].t0_s <= t_s:
+        # The quintic evaluated at its end is the target only to rounding (~1e-14 m).
+        same = abs(self.target_h_m - h1_m) <= 1e-9 * max(1.0, abs(h1_m))
+        if self._segments and same and self._segments[-1].t0_s <= t_s:
             return self._segments[-1].duration_s
-        self._segments = [s for s in self._segments if s.t0_s <= t_s]
+        # moves starting now or later are replaced; of the past, two suffice for at()
+        self._segments = [s for s in self._segments if s.t0_s < t_s][-2:]
         start = self.at(t_s)
         duration = max(abs(h1_m - start.h_m) / mean_rate_m_s, min_duration_s)
         self._segments.append(Quintic.joining(t_s, duration, start, h1_m))
-        del self._segments[:-2]  # only the live segment and its predecessor matter
         return duration
 
 
