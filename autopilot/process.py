@@ -172,5 +172,8 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO = sys
             "steps": st.steps, "duplicates": st.duplicates, "resets": st.resets, "stale": st.stale,
             "gaps": st.gaps, "dropped_datagrams": st.counters.dropped,
             "link_counters": asdict(st.counters), "link_lost": link_lost,
-            "gcs_counters": asdict(gcs.counters), "final_mode": vehicle.mode}, indent=2))
+            "gcs_counters": asdict(gcs.counters), "final_mode": vehicle.mode,
+            "signing": {"enabled": gcs.signing, "good": gcs.mav.signing.goodsig_count,
+                        "bad_signature": gcs.mav.signing.badsig_count,
+                        "rejected": gcs.mav.signing.reject_count}}, indent=2))
     return code
