@@ -158,10 +158,18 @@ def _case(cases: Sequence[dict[str, Any]], controller: str, level: int) -> dict[
     return None
 
 
+METRES = -4
+"""``digits`` value meaning 4 significant digits (metres span 1e-4 m to 1e2 m here)."""
+
+
 def _num(x: float | None, digits: int, scale: float = 1.0) -> str:
+    """``digits`` decimals, or 4 significant digits for :data:`METRES`; "-" if unknown."""
     if x is None or not math.isfinite(x):
         return "-"
-    return f"{scale * x:.{digits}f}"
+    v = scale * x
+    if digits == METRES:
+        return f"{v:.4g}" if abs(v) < 1000.0 else f"{v:.0f}"
+    return f"{v:.{digits}f}"
 
 
 def _median(case: dict[str, Any] | None, key: str, digits: int, scale: float = 1.0) -> str:
@@ -210,9 +218,9 @@ def table6(cases: Sequence[dict[str, Any]], levels: Sequence[int]) -> list[str]:
     for level in levels:
         c = _case(cases, "ndoab", level)
         rows.append([str(level), _num(PAPER_MAX_ERROR_M.get(level), 4),
-                     _median(c, "max_error_m", 4), _spread(c, "max_error_m", 4),
-                     _num(PAPER_RMSE_M.get(level), 4), _median(c, "rmse_m", 4),
-                     _spread(c, "rmse_m", 4), _failed(c)])
+                     _median(c, "max_error_m", METRES), _spread(c, "max_error_m", METRES),
+                     _num(PAPER_RMSE_M.get(level), 4), _median(c, "rmse_m", METRES),
+                     _spread(c, "rmse_m", METRES), _failed(c)])
     return _table(["sea level", "paper max err m", "ours median m", "ours min - max m",
                    "paper RMSE m", "ours median m", "ours min - max m", "failed"], rows)
 
@@ -232,8 +240,8 @@ def table7(cases: Sequence[dict[str, Any]], controllers: Sequence[str],
         for controller in controllers:
             c = _case(cases, controller, level)
             rows.append([CONTROLLER_NAMES.get(controller, controller), str(level),
-                         _paper_table7(controller, level), _median(c, "rmse_m", 4),
-                         _spread(c, "rmse_m", 4), _median(c, "accuracy", 2, 100.0),
+                         _paper_table7(controller, level), _median(c, "rmse_m", METRES),
+                         _spread(c, "rmse_m", METRES), _median(c, "accuracy", 2, 100.0),
                          _median(c, "thrust_saturated_frac", 2, 100.0), _failed(c)])
     return _table(["controller", "sea level", "paper RMSE m", "ours median m",
                    "ours min - max m", "accuracy median %", "thrust sat. median %", "failed"],
@@ -266,7 +274,7 @@ def what_this_shows(cases: Sequence[dict[str, Any]], controllers: Sequence[str],
         acc, rmse, mx = c["accuracy"], c["rmse_m"], c["max_error_m"]
         sentence = (f"At sea level {level} NDOAB keeps a median {100 * acc['median']:.2f} % "
                     f"of samples in the 3 % band (min {100 * acc['min']:.2f} %), RMSE "
-                    f"{rmse['median']:.4f} m and max error {mx['median']:.4f} m")
+                    f"{rmse['median']:.4g} m and max error {mx['median']:.4g} m")
         if level in PAPER_RMSE_M:
             sentence += (f", against the paper's {100 * PAPER_ACCURACY[level]:.2f} %, "
                          f"{PAPER_RMSE_M[level]:.4f} m and {PAPER_MAX_ERROR_M[level]:.4f} m "
@@ -283,6 +291,11 @@ def what_this_shows(cases: Sequence[dict[str, Any]], controllers: Sequence[str],
         order = [f"{CONTROLLER_NAMES.get(c['controller'], c['controller'])} "
                  f"{c['rmse_m']['median']:.4g} m" for c in ranked]
         out.append(f"Median RMSE at level {level}, smallest first: {', '.join(order)}.")
+        nd, bs = _case(ranked, "ndoab", level), _case(ranked, "bs", level)
+        if nd is not None and bs is not None and nd["rmse_m"]["median"] > 0.0:
+            ratio = bs["rmse_m"]["median"] / nd["rmse_m"]["median"]
+            out.append(f"Without the NDO (backstepping alone) the median RMSE is {ratio:.3g} x "
+                       "NDOAB's.")
         in_band = [c for c in ranked if c["accuracy"]["median"] >= 0.99]
         out.append(f"{len(in_band)} of {len(ranked)} controllers that completed keep a median "
                    f">= 99 % of samples in the band at level {level}.")

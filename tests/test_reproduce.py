@@ -79,7 +79,7 @@ def test_tables_printed_with_paper_values_and_our_medians(tiny: dict[str, Any]) 
         assert paper_value in out
     nd = [r for r in tiny["doc"]["runs"] if r["controller"] == "ndoab"]
     median_rmse = float(np.median([r["rmse_m"] for r in nd]))
-    assert f"| {median_rmse:.4f} " in out
+    assert f"| {median_rmse:.4g} " in out
     assert "failed flights (outcome != completed): 0 of 4" in out
     assert tiny["stderr"].count("completed, RMSE") == 4  # one progress line per flight
 
@@ -98,6 +98,10 @@ def test_figures_and_results_md_written(tiny: dict[str, Any]) -> None:
     assert tiny["doc"]["command"] in md
     assert "## Table 5" in md and "## Table 7" in md and "## What this shows" in md
     assert "All 4 flights completed." in md
+    runs = tiny["doc"]["runs"]
+    med = {c: float(np.median([r["rmse_m"] for r in runs if r["controller"] == c]))
+           for c in ("ndoab", "bs")}
+    assert f"backstepping alone) the median RMSE is {med['bs'] / med['ndoab']:.3g} x" in md
 
 
 def _run(controller: str, seed: int, outcome: str, rmse_m: float) -> dict[str, Any]:
@@ -118,7 +122,7 @@ def test_summary_counts_failures_and_keeps_them_out_of_the_statistics() -> None:
     assert pid["n_failed"] == 1 and pid["rmse_m"] is None
     t7 = "\n".join(table7(cases, ["ndoab", "pid"], [7]))
     assert "all failed" in t7 and "1/1" in t7 and "1/3" in t7 and "25789 (failed)" in t7
-    assert "| 0.2000 " in t7
+    assert "| 0.2 " in t7 and "| 0.1 - 0.3 " in t7
     assert "| 50.00 " in "\n".join(table5(cases, [7]))
     text = what_this_shows(cases, ["ndoab", "pid"], [7], "paper", "fixed")
     assert "2 of 4 flights did not complete" in text
