@@ -215,10 +215,13 @@ class Controller:
 
         # ---- pitch channel (Eq. 13, theta_d = trim pitch, thetadot_d = thetaddot_d = 0) ----
         a2, a4 = p["BS_A2"], p["BS_A4"]
-        f_th, g_th = pitch_channel(m, s.v_m_s, s.gamma_rad, s.theta_rad, s.q_rad_s)
         e_th = theta_d - s.theta_rad
         e_2d = s.q_rad_s - a2 * e_th
-        elevator = backstepping_u(f_th, g_th, e_th, e_2d, 0.0, 0.0, a2, a4)
+        try:
+            f_th, g_th = pitch_channel(m, s.v_m_s, s.gamma_rad, s.theta_rad, s.q_rad_s)
+            elevator = backstepping_u(f_th, g_th, e_th, e_2d, 0.0, 0.0, a2, a4)
+        except ZeroDivisionError:  # V = 0 (or qbar underflow): the model has no pitch authority
+            elevator = math.nan
         de_max = math.radians(p["ELEV_MAX"])
         elevator_cmd = _sat(elevator, -de_max, de_max) if math.isfinite(elevator) else 0.0
 

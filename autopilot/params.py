@@ -63,7 +63,9 @@ TABLE: tuple[Param, ...] = (
     _P("ESO_B2", "1/s^2", 0.0, 1000, 12.0, "ESO beta2 (linear, x2 equation)"),
     _P("ESO_B3", "1/s^3", 0.0, 1000, 8.0, "ESO beta3 (linear, disturbance state)"),
     # Operating point: theta_d is the trim pitch at this speed (spec section 4).
-    _P("CRUISE_SPD", "m/s", 10.0, 34.0, 25.0,
+    # Range: the Table 2 airframe trims (alpha in (1, 30) deg) only for ~12.2-31.1 m/s;
+    # an accepted value outside that would make the controller's trim raise in flight.
+    _P("CRUISE_SPD", "m/s", 12.5, 31.0, 25.0,
        "Cruise speed V0 whose level-flight trim gives theta_d and the PID's trim thrust"),
     # Guards and limits.
     _P("THR_MAX", "N", 1.0, 800, 800.0, "Thrust upper limit used by the controller (Table 2)"),

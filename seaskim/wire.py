@@ -138,6 +138,7 @@ _ODOM = mavlink.MAVLink_odometry_message
 _LPOS = mavlink.MAVLink_local_position_ned_message
 _HACT = mavlink.MAVLink_hil_actuator_controls_message
 _ODOM_S = struct.Struct(_ODOM.unpacker.format)
+_ODOM_RESET_COUNTER = 1 + 3 + 4 + 3 + 3 + 21 + 21 + 2  # flat index of reset_counter (58)
 _LPOS_S = struct.Struct(_LPOS.unpacker.format)
 _HACT_S = struct.Struct(_HACT.unpacker.format)
 _NAN21 = (math.nan,) + (0.0,) * 20
@@ -251,8 +252,9 @@ def decode_sensor_datagram(data: bytes, counters: LinkCounters,
             lpos = _LPOS_S.unpack(payload)
     if odom is None or lpos is None or (odom[0] // 1000) & 0xFFFFFFFF != lpos[0]:
         return None
+    # odom is flat: time, x y z, q[4], vx vy vz, rates[3], covariances[21 + 21], frame ids, ...
     return SensorWire(odom[0], odom[3], odom[10], odom[4], odom[6], odom[12], odom[1], lpos[3],
-                      odom[8], lpos[6], odom[15])
+                      odom[8], lpos[6], odom[_ODOM_RESET_COUNTER])
 
 
 def decode_actuator_datagram(data: bytes, counters: LinkCounters,
