@@ -118,6 +118,7 @@ class Controller:
         self._params_version = -1
         self._p: dict[str, float] = {}
         self._kind = ""
+        self._trim()  # solve it now (scipy import and all), not in the first control step
         self.reset()
 
     def reset(self) -> None:

@@ -1,6 +1,6 @@
 """In-process speed: real-time factor of a paper flight and microseconds per controller step.
 
-    .venv/bin/python benchmarks/inprocess.py [--flights 3] [--json benchmarks/results/inprocess.json]
+    .venv/bin/python benchmarks/inprocess.py [--flights 3] [--json FILE]
 
 Prints a table and writes JSON with keys ``rtf`` (median over flights) and
 ``controller_step_us``; goal RTF >= 500 (a 708 s flight at 100 Hz in under 1.5 s).

@@ -1,6 +1,6 @@
 """Two-process lockstep speed, measured side by side with the raw UDP floor in one run.
 
-    .venv/bin/python benchmarks/lockstep.py [--duration 708] [--json benchmarks/results/lockstep.json]
+    .venv/bin/python benchmarks/lockstep.py [--duration 708] [--json FILE]
 
 - ``udp_floor_us``: median round trip of a 300-byte datagram between two Python processes
   (blocking stdlib sockets on 127.0.0.1), the cost no lockstep can beat.

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from autopilot.params import BY_NAME, for_paper
+from gcs_tools.cli_review import add_rerun_options, with_rerun
 from gcs_tools.flight import flight_metrics
 from gcs_tools.options import add_sea_options
 from seaskim.records import read_records
@@ -64,7 +65,8 @@ def register(sub: Any) -> None:
     p.add_argument("--link-timeout", type=float, default=0.5, metavar="S",
                    help="wall seconds of silence before either side declares the link lost")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
-    p.set_defaults(func=run)
+    add_rerun_options(p)
+    p.set_defaults(func=with_rerun(run))
 
 
 class _Child:
@@ -100,7 +102,10 @@ class _Child:
 
         t = threading.Thread(target=reader, daemon=True)
         t.start()
-        t.join(timeout_s)
+        deadline = time.monotonic() + timeout_s
+        while t.is_alive() and time.monotonic() < deadline and self.proc.poll() is None:
+            t.join(0.05)
+        t.join(0.2)
         if not result:
             raise RuntimeError(f"{self.name} did not become ready within {timeout_s:.0f} s "
                                f"(exit code {self.proc.poll()}): " + " | ".join(self.lines[-5:]))
@@ -140,13 +145,20 @@ def _argv(module: str) -> list[str]:
 def merged_series(out: Path) -> dict[str, NDArray[np.float64]]:
     """Join plant truth and autopilot debug records on their frame stamps (same SIGNALS
     names as the in-process runner)."""
-    truth = read_records(out / "plant_truth")
-    dbg = read_records(out / "autopilot_debug")
+    return merge_records(read_records(out / "plant_truth"), read_records(out / "autopilot_debug"))
+
+
+def merge_records(truth: dict[str, NDArray[np.float64]], dbg: dict[str, NDArray[np.float64]]
+                  ) -> dict[str, NDArray[np.float64]]:
+    """The join behind :func:`merged_series`, on rows in memory (also used on the rows read
+    so far while a flight is still running, see gcs_tools.review)."""
     n = len(truth["time_usec"])
     idx = np.searchsorted(dbg["time_usec"], truth["time_usec"])
     idx = np.clip(idx, 0, max(len(dbg["time_usec"]) - 1, 0))
-    ok = (len(dbg["time_usec"]) > 0) & (dbg["time_usec"][idx] == truth["time_usec"]) if n else \
-        np.zeros(0, bool)
+    if n and len(dbg["time_usec"]):
+        ok = dbg["time_usec"][idx] == truth["time_usec"]
+    else:  # no autopilot rows (it died at once): every debug column is NaN
+        ok = np.zeros(n, bool)
 
     def take(name: str) -> NDArray[np.float64]:
         v = np.full(n, np.nan)

@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-from pymavlink import mavutil
-from pymavlink.dialects.v20 import common as mavlink
+os.environ.setdefault("MAVLINK20", "1")  # mavutil picks MAVLink 1 otherwise (no signing)
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from seaskim.tlog import TlogWriter
+from seaskim.tlog import TlogWriter  # noqa: E402
 
 DEFAULT_CONNECT = "udpout:127.0.0.1:14555"
 _MODES = {"AUTO": 10, "GUIDED": 15}

@@ -39,6 +39,7 @@ class RunOptions:
     speed: float | None = None  # None = lockstep as fast as possible
     retransmit_s: float = 0.002
     link_timeout_s: float = 0.5
+    startup_timeout_s: float = 10.0  # for the very first reply (the autopilot may be starting)
     sysid: int = 1
     out_dir: Path | None = None
     faults: LinkFaults | None = None
@@ -110,7 +111,8 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
                         break
                 else:
                     wait = opts.retransmit_s
-                if now - last_reply_wall > opts.link_timeout_s:
+                limit = opts.link_timeout_s if link.stats.frames else opts.startup_timeout_s
+                if now - last_reply_wall > limit:
                     raise _LinkLost(now - last_reply_wall)
                 wait = max(wait, 1e-4)
                 if wait != current_timeout:  # settimeout is a syscall: only when it changes

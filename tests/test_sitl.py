@@ -200,6 +200,9 @@ def test_kill9_in_paced_mode_is_detected_within_1s(tmp_path: Path, victim: str) 
     """kill -9 of either process: the other reports the lost link within 1 s; nothing is left."""
     proc = _start_paced(tmp_path)
     kids = _wait_children(proc, 2)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and not (tmp_path / "plant_truth.f64").exists():
+        time.sleep(0.05)
     time.sleep(2.0)  # let the paced flight run
     target = next(k for k in kids if f"-m {victim}" in _cmdline(k))
     t_kill = time.monotonic()
@@ -221,7 +224,10 @@ def test_ctrl_c_stops_everything(tmp_path: Path) -> None:
     """SIGINT to the terminal's process group ends gcs sim and both children."""
     proc = _start_paced(tmp_path)
     kids = _wait_children(proc, 2)
-    time.sleep(1.0)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and not (tmp_path / "plant_truth.f64").exists():
+        time.sleep(0.05)
+    time.sleep(1.5)  # fly a little
     os.killpg(proc.pid, signal.SIGINT)
     proc.communicate(timeout=30)
     assert proc.returncode != 0

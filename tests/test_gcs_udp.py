@@ -1,0 +1,104 @@
+"""The GCS link over real UDP with our own `gcs` tools: signing on, then param and mode."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+PY = sys.executable
+
+
+def _free_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = int(s.getsockname()[1])
+    s.close()
+    return port
+
+
+def _gcs(*args: str, timeout_s: float = 60) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([PY, "-m", "gcs_tools", *args], capture_output=True, text=True,
+                          timeout=timeout_s)
+
+
+@pytest.fixture
+def signed_sim(tmp_path: Path) -> Iterator[tuple[str, Path, Path]]:
+    key = tmp_path / "key.txt"
+    key.write_text("correct horse battery staple\n")
+    port = _free_port()
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [PY, "-m", "gcs_tools", "sim", "--quiet", "--speed", "4", "--sea-state", "1",
+         "--duration", "120", "--gcs-port", str(port), "--signing-key", str(key),
+         "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True)
+    try:
+        yield f"udpout:127.0.0.1:{port}", key, out
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+        proc.communicate(timeout=30)
+
+
+def test_signing_over_udp(signed_sim: tuple[str, Path, Path], tmp_path: Path) -> None:
+    """Signed: height command accepted and flown; unsigned / wrong key: no answer at all."""
+    url, key, out = signed_sim
+    wrong = tmp_path / "wrong.txt"
+    wrong.write_text("not the key\n")
+    r = _gcs("alt", "30", "--connect", url, "--signing-key", str(key), "--wait",
+             "--tolerance", "0.5", "--hold", "2", "--wait-timeout", "60", timeout_s=90)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "MAV_RESULT_ACCEPTED" in r.stdout
+    for extra in ([], ["--signing-key", str(wrong)]):
+        r = _gcs("alt", "40", "--connect", url, "--timeout", "3", *extra)
+        assert r.returncode == 2, r.stdout + r.stderr  # never acknowledged
+        assert "MAV_RESULT_ACCEPTED" not in r.stdout
+    r = _gcs("param", "get", "ALT_CEIL", "--connect", url, "--signing-key", str(key))
+    assert r.returncode == 0 and "ALT_CEIL = 150" in r.stdout, r.stdout + r.stderr
+
+
+def test_param_and_mode_over_udp(signed_sim: tuple[str, Path, Path]) -> None:
+    url, key, out = signed_sim
+    k = ["--connect", url, "--signing-key", str(key)]
+    r = _gcs("param", "set", "NDO_L0", "2.5", *k)
+    assert r.returncode == 0 and "NDO_L0 = 2.5" in r.stdout, r.stdout + r.stderr
+    r = _gcs("param", "set", "NDO_L0", "500", *k)
+    assert r.returncode == 1 and "NDO_L0 = 2.5" in r.stdout, r.stdout + r.stderr
+    r = _gcs("param", "list", *k)
+    assert r.returncode == 0 and len(r.stdout.splitlines()) >= 29, r.stdout + r.stderr
+    r = _gcs("mode", "GUIDED", *k)
+    assert r.returncode == 0 and "ACCEPTED" in r.stdout
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        r = _gcs("mode", *k)
+        if r.stdout.strip() == "GUIDED":
+            break
+    assert r.stdout.strip() == "GUIDED"
+
+
+def test_signing_counters_after_the_flight(signed_sim: tuple[str, Path, Path]) -> None:
+    url, key, out = signed_sim
+    r = _gcs("alt", "25", "--connect", url, "--timeout", "2")
+    assert r.returncode == 2
+    r = _gcs("alt", "25", "--connect", url, "--signing-key", str(key))
+    assert r.returncode == 0
+    # stop the flight and read the vehicle's counters
+    subprocess.run(["pkill", "-INT", "-f", f"gcs-bind 127.0.0.1:{url.rsplit(':', 1)[1]}"],
+                   check=False)
+    deadline = time.monotonic() + 20
+    summary = out / "autopilot_summary.json"
+    while not summary.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    s = json.loads(summary.read_text())["signing"]
+    assert s["enabled"] is True
+    assert s["rejected"] >= 1  # the unsigned attempts
+    assert s["good"] >= 1
