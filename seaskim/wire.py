@@ -148,14 +148,23 @@ _LOCKSTEP = mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
 _MODE_HIL = mavlink.MAV_MODE_FLAG_HIL_ENABLED | mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 
 
+# ODOMETRY wire order: time_usec, x, y, z, q[4], vx, vy, vz, rates[3], cov[21], cov[21],
+# frame_id, child_frame_id, reset_counter, estimator_type, quality. The covariances never
+# change, so the payload is packed as head + constant middle + tail (checked against the
+# full format in tests/test_wire.py).
+_ODOM_HEAD = struct.Struct("<Q13f")
+_ODOM_COV = struct.pack("<42f", *_NAN21, *_NAN21)
+_ODOM_TAIL = struct.Struct("<BBBBb")
+assert _ODOM_HEAD.size + len(_ODOM_COV) + _ODOM_TAIL.size == _ODOM_S.size
+
+
 def encode_sensors(w: SensorWire, seq: int, sysid: int, compid: int) -> bytes:
     """Plant side: one datagram (ODOMETRY + LOCAL_POSITION_NED) for a frame."""
     valid = math.isfinite(w.radar_z_m)
-    # ODOMETRY wire order: time_usec, x, y, z, q[4], vx, vy, vz, rates[3], cov[21], cov[21],
-    # frame_id, child_frame_id, reset_counter, estimator_type, quality
-    odom = _ODOM_S.pack(w.time_usec, w.x_m, 0.0, w.radar_z_m, w.q_w, 0.0, w.q_y, 0.0, w.vx_m_s,
-                        0.0, w.radar_vz_m_s, 0.0, w.pitchspeed_rad_s, 0.0, *_NAN21, *_NAN21,
-                        _LOCAL_FRD, _LOCAL_FRD, w.session & 0xFF, _LIDAR, 100 if valid else 0)
+    odom = (_ODOM_HEAD.pack(w.time_usec, w.x_m, 0.0, w.radar_z_m, w.q_w, 0.0, w.q_y, 0.0,
+                            w.vx_m_s, 0.0, w.radar_vz_m_s, 0.0, w.pitchspeed_rad_s, 0.0)
+            + _ODOM_COV + _ODOM_TAIL.pack(_LOCAL_FRD, _LOCAL_FRD, w.session & 0xFF, _LIDAR,
+                                          100 if valid else 0))
     lpos = _LPOS_S.pack((w.time_usec // 1000) & 0xFFFFFFFF, w.x_m, 0.0, w.z_m, w.vx_m_s, 0.0,
                         w.vz_m_s)
     return (frame(_ODOM.id, _ODOM.crc_extra, odom, seq, sysid, compid)

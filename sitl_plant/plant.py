@@ -115,7 +115,7 @@ class Plant:
         self.thrust_n = self.trim.thrust_n
         self.elevator_rad = self.trim.elevator_rad
         self._fixed_base = -1
-        self._fixed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._fixed: list[tuple[float, float, float]] | None = None
         self._wave_now = self._wave_at_frame()
         if c.initial_height_above == "surface":  # h(0) = initial height (radar), see docs
             self.state = self.state._replace(h_cal_m=c.initial_height_m + self._wave_now[0])
@@ -152,11 +152,11 @@ class Plant:
             base = (self.frame // _FIXED_CHUNK) * _FIXED_CHUNK
             if base != self._fixed_base or self._fixed is None:
                 t = (base + np.arange(_FIXED_CHUNK, dtype=np.float64)) * self.config.frame_dt_s
-                self._fixed = self.waves.fixed_series(t)
+                eta, eta_dot, eta_ddot = self.waves.fixed_series(t)
+                self._fixed = list(zip(eta.tolist(), eta_dot.tolist(), eta_ddot.tolist(),
+                                       strict=True))  # Python floats: cheap to index
                 self._fixed_base = base
-            i = self.frame - base
-            eta, eta_dot, eta_ddot = self._fixed
-            return float(eta[i]), float(eta_dot[i]), float(eta_ddot[i])
+            return self._fixed[self.frame - base]
         s = self.state
         der = state_derivative(self.config.airframe, s, self.thrust_n, self.elevator_rad)
         cg, sg = math.cos(s.gamma_rad), math.sin(s.gamma_rad)
