@@ -7,7 +7,7 @@
 # Services reach each other by service name on the compose network; inside a container
 # 127.0.0.1 is that container alone, so every listening socket binds 0.0.0.0.
 # Plant link: MAVLink 2 over UDP, plant 5760 <-> autopilot 5761 (docs/protocol.md).
-# GCS link: autopilot 14550/udp (published for a ground station on the host).
+# GCS link: autopilot 14555/udp (published for a ground station on the host).
 # Choose the flight with SEA_STATE, SEED and CONTROLLER in the environment or in .env.
 
 x-seaskim: &seaskim
@@ -46,17 +46,20 @@ services:
       - autopilot
       - --bind
       - 0.0.0.0:5761
-      - --plant
-      - plant:5760
       - --gcs-bind
-      - 0.0.0.0:14550
+      - 0.0.0.0:14555
       - --controller
       - "${CONTROLLER:-ndoab}"
+      - --paper-gains
+      - "${SEA_STATE:-7}"
     expose:
       - 5761/udp
-      - 14550/udp
+      - 14555/udp
+    # A ground station on the host connects with udpout:127.0.0.1:14555 (MAVProxy
+    # --master=udpout:127.0.0.1:14555). The autopilot answers the plant at the address its
+    # datagrams come from, so it needs no plant address.
     ports:
-      - 14550:14550/udp
+      - 14555:14555/udp
     # Comes back if it exits on a failure (e.g. `plant` not resolvable yet at its start).
     restart: on-failure
 

@@ -139,7 +139,7 @@ def test_plant_link_peers_are_addressed_by_service_name_and_port() -> None:
     plant_port = _host_port(_flag(plant, "--bind"))[1]
     ap_port = _host_port(_flag(autopilot, "--bind"))[1]
     assert _host_port(_flag(plant, "--autopilot")) == ("autopilot", ap_port)
-    assert _host_port(_flag(autopilot, "--plant")) == ("plant", plant_port)
+    assert "--plant" not in autopilot  # it replies to the address the plant sends from
     assert plant_port != ap_port
 
 
