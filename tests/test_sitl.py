@@ -247,3 +247,17 @@ def test_impact_is_reported_with_its_exit_code(tmp_path: Path) -> None:
     assert "IMPACT" in r.stdout.upper()
     h = merged_series(tmp_path)["h_m"]
     assert h[-1] <= 0.0 < h[0]
+
+
+def test_sim_matches_inprocess_with_1khz_physics_and_head_seas(tmp_path: Path) -> None:
+    """Cross-check off the defaults: 1 kHz physics, realistic head seas at level 6, SMC."""
+    r = _sim(tmp_path, "--duration", "40", "--seed", "5", "--physics-rate", "1000",
+             "--preset", "realistic", "--encounter", "head", "--sea-state", "6",
+             "--controller", "smc")
+    assert r.returncode in (0, 4), r.stdout + r.stderr
+    sim = merged_series(tmp_path)
+    ref = fly(FlightSpec(controller="smc", sea_level=6, preset="realistic", encounter="head",
+                         seed=5, physics_rate_hz=1000.0,
+                         scenario=PaperScenario(duration_s=40.0))).series
+    assert len(sim["h_m"]) == len(ref["h_m"]) > 100
+    assert np.max(np.abs(sim["h_m"] - ref["h_m"])) <= 1e-9
