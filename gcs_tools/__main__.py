@@ -9,7 +9,7 @@ import sys
 # Each module registers its own sub-command: register(subparsers) -> None, and sets
 # `func` (args -> exit code) on its parser.
 _COMMAND_MODULES = ("gcs_tools.sim", "gcs_tools.vehicle_cli", "gcs_tools.cli_fly",
-                    "gcs_tools.reproduce", "gcs_tools.campaign")
+                    "gcs_tools.reproduce", "gcs_tools.campaign", "gcs_tools.cli_review")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -59,3 +59,50 @@ def read_records(stem: Path) -> dict[str, NDArray[np.float64]]:
     n = len(raw) // (8 * len(cols))
     arr = np.frombuffer(raw[: n * 8 * len(cols)], dtype="<f8").reshape(n, len(cols))
     return {c: arr[:, i].copy() for i, c in enumerate(cols)}
+
+
+class RecordTail:
+    """Incremental reader of a record file that another process is still writing.
+
+    ``read_new()`` returns the whole rows appended since the last call (``{column: array}``,
+    empty arrays when nothing new or the file does not exist yet); a row torn by a flush in
+    progress is kept for the next call. A file that shrinks (a new run overwrote it) is read
+    again from its start.
+    """
+
+    def __init__(self, stem: Path) -> None:
+        self.stem = stem
+        self.columns: tuple[str, ...] | None = None
+        self.rows_read = 0
+        self._offset = 0
+
+    def _header(self) -> tuple[str, ...] | None:
+        if self.columns is None:
+            try:
+                self.columns = tuple(json.loads(Path(f"{self.stem}.json").read_text())["columns"])
+            except (OSError, ValueError, KeyError):
+                return None  # not written yet (or half written)
+        return self.columns
+
+    def read_new(self) -> dict[str, NDArray[np.float64]]:
+        """Rows appended since the last call, as {column: float64 array}."""
+        cols = self._header()
+        if cols is None:
+            return {}
+        row_bytes = 8 * len(cols)
+        try:
+            with open(f"{self.stem}.f64", "rb") as f:
+                size = f.seek(0, 2)
+                if size < self._offset:  # truncated: a new writer started over
+                    self._offset = 0
+                    self.rows_read = 0
+                n = (size - self._offset) // row_bytes
+                f.seek(self._offset)
+                raw = f.read(n * row_bytes)
+        except OSError:
+            raw = b""
+        n = len(raw) // row_bytes
+        self._offset += n * row_bytes
+        self.rows_read += n
+        arr = np.frombuffer(raw[: n * row_bytes], dtype="<f8").reshape(n, len(cols))
+        return {c: arr[:, i].copy() for i, c in enumerate(cols)}
