@@ -403,7 +403,10 @@ class GcsLink:
         if msg_id == M.MAVLINK_MSG_ID_SYS_STATUS:
             sensors = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_LASER_POSITION
                        | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL)
-            return M.MAVLink_sys_status_message(sensors, sensors, sensors if last else 0, 0,
+            # No geofence, so never breached: its health bit stays set (as ArduPilot does);
+            # MAVProxy's fence module reads a clear GEOFENCE health bit as "fence breach".
+            health = (sensors if last else 0) | M.MAV_SYS_STATUS_GEOFENCE
+            return M.MAVLink_sys_status_message(sensors, sensors, health, 0,
                                                 0, -1, -1, 0, 0, 0, 0, 0, 0)
         if msg_id == M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
             return M.MAVLink_extended_sys_state_message(

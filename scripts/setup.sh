@@ -10,6 +10,13 @@ stamp=.venv/.seaskim-installed
 if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   .venv/bin/python -m pip install -q --upgrade pip 2>&1 | grep -v '^WARNING: Location' || true
   .venv/bin/python -m pip install -q -e '.[dev]' 2>&1 | grep -v '^WARNING: Location' || true
+  # MAVProxy (tests/test_real_peers.py) without its GUI dependencies: on CPython for x86_64 or
+  # aarch64 its wheel requires vtk, opencv-python and matplotlib>=3.9; headless it needs only
+  # pymavlink, pyserial and numpy, which the dev extra brings.
+  .venv/bin/python -m pip install -q --no-deps 'MAVProxy>=1.8.75,<1.9' 2>&1 \
+    | grep -v '^WARNING: Location' || true
   .venv/bin/python -c "import seaskim, sitl_plant, autopilot, gcs_tools, pymavlink, rerun"
+  .venv/bin/python -c "import mavsdk, serial, MAVProxy"
+  test -x .venv/bin/mavproxy.py
   touch "$stamp"
 fi
