@@ -124,6 +124,7 @@ class GcsLink:
             self.mav.signing.allow_unsigned_callback = lambda mav, msg_id: False
             self.mav.signing.timestamp = _signing_timestamp_now()
         self.counters = GcsCounters()
+        self._text_id = 0
         self.intervals_s = {k: 1.0 / v for k, v in DEFAULT_RATES_HZ.items()}
         self._next_due: dict[int, float] = {}
         self._param_queue: list[int] = []
@@ -193,8 +194,19 @@ class GcsLink:
         return out
 
     def statustext(self, text: str, severity: int = M.MAV_SEVERITY_INFO) -> None:
+        """STATUSTEXT; texts over 50 bytes go in chunks sharing an id (MAVLink 2 rule: the
+        last chunk is shorter than 50 bytes, empty if need be)."""
         self.log.append(text)
-        self._send(M.MAVLink_statustext_message(severity, text[:50].encode()))
+        raw = text.encode()
+        if len(raw) <= 50:
+            self._send(M.MAVLink_statustext_message(severity, raw, 0, 0))
+            return
+        self._text_id = self._text_id % 65535 + 1
+        chunks = [raw[i:i + 50] for i in range(0, len(raw), 50)]
+        if len(chunks[-1]) == 50:
+            chunks.append(b"")
+        for seq, chunk in enumerate(chunks[:256]):
+            self._send(M.MAVLink_statustext_message(severity, chunk, self._text_id, seq))
 
     # --------------------------------------------------------------- handlers
     def _on_heartbeat(self, msg: Any, now: float) -> None:

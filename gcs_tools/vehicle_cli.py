@@ -90,6 +90,7 @@ class _Link:
 
             self.conn.setup_signing(load_signing_key(args.signing_key), sign_outgoing=True)
         self.mav = self.conn.mav
+        self.texts: list[str] = []  # STATUSTEXTs seen while waiting for answers
         deadline = time.monotonic() + args.timeout
         while True:
             self.heartbeat()
@@ -102,6 +103,14 @@ class _Link:
                                    f"within {args.timeout:g} s (is `gcs sim` or `autopilot` "
                                    "running? see --connect)")
 
+    def add_text(self, msg: Any) -> None:
+        """Keep a STATUSTEXT, joining MAVLink 2 chunks (same non-zero id) into one line."""
+        text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
+        if getattr(msg, "id", 0) and getattr(msg, "chunk_seq", 0) and self.texts:
+            self.texts[-1] += text
+        else:
+            self.texts.append(text)
+
     def heartbeat(self) -> None:
         self.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
@@ -111,9 +120,12 @@ class _Link:
             self.mav.command_long_send(self.args.sysid, 1, command, attempt, *params)
             deadline = time.monotonic() + max(self.args.timeout / retries, 0.5)
             while time.monotonic() < deadline:
-                ack = self.conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=0.2)
-                if ack is not None and ack.command == command:
-                    return int(ack.result)
+                msg = self.conn.recv_match(type=["COMMAND_ACK", "STATUSTEXT"], blocking=True,
+                                           timeout=0.2)
+                if msg is not None and msg.get_type() == "STATUSTEXT":
+                    self.add_text(msg)
+                elif msg is not None and msg.command == command:
+                    return int(msg.result)
         return None
 
     def recv(self, types: list[str], timeout: float) -> Any:
@@ -144,9 +156,13 @@ def _alt(args: argparse.Namespace) -> int:
         return 2
     print(f"DO_CHANGE_ALTITUDE {args.height_m:g} m: {_result_name(result)}")
     if result != mavlink.MAV_RESULT_ACCEPTED:
-        text = link.recv(["STATUSTEXT"], 0.5)
-        if text is not None:
-            print(f"  vehicle says: {text.text}")
+        deadline = time.monotonic() + 0.3
+        while time.monotonic() < deadline:
+            text = link.recv(["STATUSTEXT"], 0.1)
+            if text is not None:
+                link.add_text(text)
+        for line in link.texts:
+            print(f"  vehicle says: {line}")
         return 1
     if not args.wait:
         return 0

@@ -373,3 +373,16 @@ def test_signing_accepts_a_stream_of_signed_commands() -> None:
         20, 40)]
     assert results == [[M.MAV_RESULT_ACCEPTED]] * 20
     assert v.target_h_m == 39.0
+
+
+def test_long_statustext_is_sent_in_chunks() -> None:
+    """A refusal longer than 50 bytes arrives whole, as MAVLink 2 STATUSTEXT chunks."""
+    v = _vehicle()
+    link, g = GcsLink(v), _Gcs()
+    r = g.decode(link.on_datagram(g.pack(_cmd_long(M.MAV_CMD_DO_CHANGE_ALTITUDE, 1000.0)), 0.0))
+    texts = _of(r, "STATUSTEXT")
+    assert len(texts) >= 2 and len({t.id for t in texts}) == 1 and texts[0].id != 0
+    assert [t.chunk_seq for t in texts] == list(range(len(texts)))
+    joined = "".join(t.text for t in texts)
+    assert joined == link.log[-1]
+    assert "ALT_FLOOR/ALT_CEIL" in joined and "1000" in joined
