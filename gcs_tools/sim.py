@@ -62,8 +62,10 @@ def register(sub: Any) -> None:
                    help="inject duplication on the plant link")
     p.add_argument("--link-reorder", type=float, default=0.0, metavar="P",
                    help="inject reordering on the plant link")
-    p.add_argument("--link-timeout", type=float, default=0.5, metavar="S",
-                   help="wall seconds of silence before either side declares the link lost")
+    p.add_argument("--link-timeout", type=float, default=None, metavar="S",
+                   help="wall seconds of silence before either side declares the link lost "
+                        "(default 0.5 with --speed, 5 in lockstep, where a busy machine may "
+                        "stall a process without anything being wrong)")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
     add_rerun_options(p)
     p.set_defaults(func=with_rerun(run))
@@ -185,6 +187,8 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     for stale in ("summary.json", "plant_summary.json", "autopilot_summary.json"):
         (out / stale).unlink(missing_ok=True)
+    if args.link_timeout is None:
+        args.link_timeout = 0.5 if args.speed is not None else 5.0
     params = for_paper(args.controller, args.sea_state)
     for text in args.param:
         name, _, value = text.partition("=")

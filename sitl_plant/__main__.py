@@ -58,8 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "actuators when a reply is late; default: lockstep, as fast as possible")
     p.add_argument("--retransmit-ms", type=float, default=2.0,
                    help="re-send a frame's sensors when no reply came in this long (default 2)")
-    p.add_argument("--link-timeout", type=float, default=0.5, metavar="S",
-                   help="wall seconds without any reply before the link is declared lost")
+    p.add_argument("--link-timeout", type=float, default=None, metavar="S",
+                   help="wall seconds without any reply before the link is declared lost "
+                        "(default 0.5 with --speed, 5 in lockstep)")
     p.add_argument("--link-loss", type=float, default=0.0, metavar="P",
                    help="inject datagram loss on the plant link (both directions)")
     p.add_argument("--link-dup", type=float, default=0.0, metavar="P",
@@ -92,6 +93,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         config = config_from_args(args)
         faults = LinkFaults(args.link_loss, args.link_dup, args.link_reorder, args.seed)
+        if args.link_timeout is None:
+            args.link_timeout = 0.5 if args.speed is not None else 5.0
         if not (args.duration > 0 and args.retransmit_ms > 0 and args.link_timeout > 0):
             raise ValueError("--duration, --retransmit-ms and --link-timeout must be > 0")
         if args.speed is not None and not args.speed > 0:
