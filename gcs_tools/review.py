@@ -58,7 +58,7 @@ VEHICLE_TIME = "vehicle_time"
 
 _AIRFRAME = AirframeParams()
 THRUST_MAX_N = _AIRFRAME.thrust_max_n
-ELEVATOR_MAX_DEG = math.degrees(_AIRFRAME.elevator_max_rad)
+ELEVATOR_MAX_DEG = round(math.degrees(_AIRFRAME.elevator_max_rad), 9)  # 30, not 29.999999999999996
 
 
 # ---- computation: what is plotted -----------------------------------------------------------
@@ -940,9 +940,9 @@ def tlog_columns(messages: Iterable[tuple[int, Any]]) -> TlogData:
                 ELEVATOR_MAX_DEG, -ELEVATOR_MAX_DEG)
         elif kind == "ALTITUDE":
             d.col("height/altitude_m", "altitude_amsl", "altitude_local", "altitude_relative",
-                  "altitude_terrain", "bottom_clearance").add(
+                  "altitude_terrain", "bottom_clearance", "altitude_monotonic").add(
                 t_us, int(m.time_usec), m.altitude_amsl, m.altitude_local, m.altitude_relative,
-                m.altitude_terrain, m.bottom_clearance)
+                m.altitude_terrain, m.bottom_clearance, m.altitude_monotonic)
         elif kind == "GLOBAL_POSITION_INT":
             d.col("height/global_alt_m", "alt_m (GLOBAL_POSITION_INT, MSL)",
                   "relative_alt_m").add(t_us, int(m.time_boot_ms) * 1000, m.alt / 1000.0,
