@@ -470,3 +470,44 @@ def test_killed_gcs_leaves_a_readable_flight_rrd_up_to_the_last_flush(tmp_path: 
     assert r.returncode == 0, r.stdout + r.stderr
     assert verify(tmp_path / "rebuilt.rrd").returncode == 0
     assert_series_equal(tmp_path / "rebuilt.rrd", series)
+
+
+# ---- live sinks -------------------------------------------------------------------------------
+
+def _free_tcp_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_connect_streams_the_flight_to_a_running_server(tmp_path: Path) -> None:
+    """--rerun connect URL: a saving gRPC server (rerun --serve-grpc --save) gets the same
+    rows as the file sink."""
+    port = _free_tcp_port()
+    got = tmp_path / "received.rrd"
+    server = subprocess.Popen([review.rerun_cli(), "--serve-grpc", "--bind", "127.0.0.1",
+                               "--port", str(port), "--save", str(got)], env=ENV,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        review._wait_port(server, port)
+        r = gcs("sim", "--quiet", "--out", str(tmp_path / "run"), "--duration", "20",
+                "--rerun", "connect", f"rerun+http://127.0.0.1:{port}/proxy")
+        assert r.returncode == 0, r.stdout + r.stderr
+    finally:
+        review.stop_server(server)
+    series = merged_series(tmp_path / "run")
+    with pytest.warns(RerunWarning, match="no footer"):  # the server was stopped, not closed
+        assert_series_equal(got, series)
+    assert_series_equal(tmp_path / "run" / "flight.rrd", series)
+
+
+def test_serve_starts_and_stops_a_local_web_viewer(tmp_path: Path) -> None:
+    web, grpc = _free_tcp_port(), _free_tcp_port()
+    r = gcs("sim", "--quiet", "--out", str(tmp_path), "--duration", "5", "--rerun", "serve",
+            str(web), str(grpc), "--rerun-hold", "0")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert f"http://127.0.0.1:{web}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc}" in r.stderr
+    assert verify(tmp_path / "flight.rrd").returncode == 0
+    assert not review._listening(web) and not review._listening(grpc)
