@@ -98,7 +98,11 @@ def _draw_elevator(ax: Axes, s: Series) -> None:
 
 def _draw_error(ax: Axes, s: Series) -> None:
     _band(ax, s, np.zeros_like(s["t_s"]))
-    ax.plot(s["t_s"], _error_m(s), "tab:blue", lw=0.6, label="h - h_d")
+    err = _error_m(s)
+    ax.plot(s["t_s"], err, "tab:blue", lw=0.6, label="h - h_d")
+    finite = np.abs(err[np.isfinite(err)])
+    if len(finite):  # scale to the error: a mm-level error is invisible against the band
+        ax.set_ylim(-1.3 * max(finite.max(), 1e-4), 1.3 * max(finite.max(), 1e-4))
 
 
 def _draw_lyapunov(ax: Axes, s: Series) -> None:
