@@ -7,6 +7,7 @@ it imports rerun lazily (``gcs`` starts as fast with or without it).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import threading
 from collections.abc import Callable, Sequence
@@ -86,6 +87,10 @@ def with_rerun(run: Callable[[argparse.Namespace], int]) -> Callable[[argparse.N
 
         def setup() -> None:
             try:
+                try:  # first, so that even the imports only use idle CPU time
+                    os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
+                except (AttributeError, OSError):
+                    pass
                 from gcs_tools import review
 
                 live = review.SimRerun(

@@ -21,6 +21,7 @@ from __future__ import annotations
 import importlib.metadata
 import json
 import math
+import os
 import shutil
 import socket
 import subprocess
@@ -43,8 +44,7 @@ from gcs_tools.flight import BAND_FRACTION, FlightResult, FlightSpec
 from seaskim.airframe import AirframeParams
 from seaskim.records import RecordTail
 from seaskim.wire import ELEVATOR_FULL_SCALE_RAD, THRUST_FULL_SCALE_N
-from sitl_plant.plant import Plant
-from sitl_plant.waves import WaveField, sea_state
+from sitl_plant.waves import WaveField, sea_state, synthesize
 
 Series = dict[str, NDArray[np.float64]]
 Event = tuple[float, str, str]
@@ -161,6 +161,17 @@ class View3D:
     a fixed camera always sees it); False: from the start of the flight."""
 
 
+def flight_waves(spec: FlightSpec) -> WaveField:
+    """The sea the plant synthesises for ``spec`` (its seed split as in ``Plant.__init__``).
+
+    Not ``flight_waves(spec)``: building a PlantConfig solves the trim, which
+    imports scipy.optimize (~0.7 s of CPU beside a running flight). tests/test_review.py
+    checks that both give the same arrays."""
+    wave_seed = np.random.SeedSequence(spec.seed).spawn(2)[0]
+    return synthesize(sea_state(spec.sea_level, spec.preset), np.random.default_rng(wave_seed),
+                      spec.n_wave_components, spec.encounter)
+
+
 def surface_eta_m(waves: WaveField, t_s: NDArray[np.float64], x_m: NDArray[np.float64],
                   xi_m: NDArray[np.float64]) -> NDArray[np.float64]:
     """Sea surface (m), shape (len(t_s), len(xi_m)): at along-track offsets ``xi_m`` from the
@@ -196,10 +207,10 @@ def surface_triangles(n_along: int) -> NDArray[np.uint32]:
 
 
 def surface_vertices(waves: WaveField, view: View3D, t_s: NDArray[np.float64],
-                     x_m: NDArray[np.float64]
+                     x_m: NDArray[np.float64], x_origin_m: NDArray[np.float64] | float = 0.0
                      ) -> tuple[NDArray[np.float32], NDArray[np.uint8], NDArray[np.float64]]:
-    """Sheets at times ``t_s`` around ``x_m``: vertex positions (n, 2 n_along, 3), colours
-    (n, 2 n_along, 4) and the sea under the aircraft (n,).
+    """Sheets at times ``t_s`` around ``x_m``: vertex positions (n, 2 n_along, 3; x from
+    ``x_origin_m``), colours (n, 2 n_along, 4) and the sea under the aircraft (n,).
 
     The sea is long-crested along x (constant across track), so two rows describe it."""
     xi = surface_offsets_m(view)
@@ -209,7 +220,7 @@ def surface_vertices(waves: WaveField, view: View3D, t_s: NDArray[np.float64],
     eta, under = eta[:, :-1], eta[:, -1]
     n, m = eta.shape
     pos = np.empty((n, 2 * m, 3), dtype=np.float32)
-    pos[:, 0::2, 0] = pos[:, 1::2, 0] = x[:, None] + xi[None, :]
+    pos[:, 0::2, 0] = pos[:, 1::2, 0] = (x - x_origin_m)[:, None] + xi[None, :]
     pos[:, 0::2, 1], pos[:, 1::2, 1] = -view.half_width_m, view.half_width_m
     pos[:, 0::2, 2] = pos[:, 1::2, 2] = view.vertical_exaggeration * eta
     scale = max(2.0 * float(np.sqrt(np.sum(waves.amplitude_m ** 2))), 1e-9)  # ~ Hs / 2
@@ -448,22 +459,23 @@ class FlightLogger:
             return
         ts = t[sidx]
         times = [rr.TimeColumn(SIM_TIME, duration=sim_time_ns(ts))]
-        strips = []
-        for j, i in enumerate(sidx):
-            lo = np.searchsorted(self._trail[:, 0], ts[j] - v.trail_s)
-            hi = np.searchsorted(self._trail[:, 0], ts[j], side="right")
-            pts = self._trail[lo:hi, 1:].copy()
-            pts[:, 0] -= s["x_m"][i] - x_draw[i]
-            now = np.array([[x_draw[i], 0.0, zs * s["h_cal_m"][i]]])
-            strips.append(np.concatenate([pts, now]).astype(np.float32))
+        # fixed-length trails (the oldest sample repeated before there is enough history):
+        # one (n, L, 3) array, which rerun converts in one go
+        n_trail = max(int(round(v.trail_s * v.trail_rate_hz)), 1)
+        hi = np.searchsorted(self._trail[:, 0], ts, side="right")
+        take = np.clip(hi[:, None] - n_trail + np.arange(n_trail)[None, :], 0, None)
+        pts = self._trail[take, 1:] if len(self._trail) else np.zeros((len(ts), n_trail, 3))
+        now = np.column_stack([x_draw[sidx], np.zeros(len(ts)), zs * s["h_cal_m"][sidx]])
+        pts[:, :, 0] -= (s["x_m"][sidx] - x_draw[sidx])[:, None]
+        strips = np.concatenate([pts, now[:, None, :]], axis=1).astype(np.float32)
         self.rec.send_columns(self.path("world/trail"), indexes=times,
                               columns=rr.LineStrips3D.columns(strips=strips).partition(
-                                  [1] * len(strips)))
+                                  [1] * len(ts)))
         self._trail = self._trail[self._trail[:, 0] >= ts[-1] - v.trail_s]
         if self.waves is None:
             return
-        pos, col, under = surface_vertices(self.waves, v, ts, s["x_m"][sidx])
-        pos[:, :, 0] -= (s["x_m"][sidx] - x_draw[sidx])[:, None].astype(np.float32)
+        pos, col, under = surface_vertices(self.waves, v, ts, s["x_m"][sidx],
+                                           s["x_m"][sidx] - x_draw[sidx])
         n_v = pos.shape[1]
         self.rec.send_columns(self.path("world/sea"), indexes=times,
                               columns=rr.Mesh3D.columns(
@@ -475,7 +487,7 @@ class FlightLogger:
         drop[:, :, 0] = x[:, None]
         drop[:, 0, 2], drop[:, 1, 2] = zc, zs * under
         self.rec.send_columns(self.path("world/height_line"), indexes=times,
-                              columns=rr.LineStrips3D.columns(strips=list(drop)).partition(
+                              columns=rr.LineStrips3D.columns(strips=drop).partition(
                                   [1] * len(ts)))
 
     def log_events(self, events: Sequence[Event], timeline: str = SIM_TIME) -> None:
@@ -519,7 +531,7 @@ def log_flight(rec: rr.RecordingStream, series: Series, spec: FlightSpec | None,
                blueprint: bool = True) -> FlightLogger:
     """A whole flight to ``rec``: properties, series (in ``batch_s`` batches), 3D, events,
     modes, and (``blueprint``) the default layout."""
-    waves = Plant(spec.plant_config()).waves if (spec is not None and view is not None) \
+    waves = flight_waves(spec) if (spec is not None and view is not None) \
         else None
     log = FlightLogger(rec, prefix=prefix, label=label, waves=waves, view=view,
                        run_index=run_index)
@@ -693,6 +705,15 @@ class SimRecordTail:
         return series
 
 
+def lower_priority(nice: int = 19) -> None:
+    """Nice this thread (Linux: per thread; rerun's worker threads started from it inherit
+    it), so the logging only takes CPU time the lockstep processes leave idle."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), nice)
+    except (AttributeError, OSError):
+        pass
+
+
 class SimRerun:
     """The rerun side of one ``gcs sim`` flight, run from a thread of the gcs process.
 
@@ -740,7 +761,7 @@ class SimRerun:
                                             duration_s=self.spec.scenario.duration_s,
                                             live=self.kind != "file"))
         rec.send_recording_name(f"gcs sim {self.spec.key()}")
-        waves = Plant(self.spec.plant_config()).waves if self.view is not None else None
+        waves = flight_waves(self.spec) if self.view is not None else None
         log = FlightLogger(rec, waves=waves, view=self.view)
         log.begin(run_properties(self.spec, f"gcs sim ({self.kind})", None))
         return log
@@ -752,6 +773,7 @@ class SimRerun:
             self.batches += 1
 
     def _loop(self) -> None:
+        lower_priority()
         try:
             self.logger = self._setup()
         except BaseException as e:  # the flight goes on; reported at the end
@@ -984,8 +1006,6 @@ def tlog_columns(messages: Iterable[tuple[int, Any]]) -> TlogData:
 
 def read_tlog(path: Path) -> Iterator[tuple[int, Any]]:
     """(log time us, message) of every message in a .tlog, read with pymavlink."""
-    import os
-
     os.environ.setdefault("MAVLINK20", "1")
     from pymavlink import mavutil
 

@@ -207,6 +207,15 @@ def test_wave_sheet_is_the_plant_sea() -> None:
     assert np.allclose(sheet, fixed.fixed_series(ts)[0], rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("spec", [FlightSpec(), FlightSpec(encounter="head", seed=5,
+                                                            preset="realistic", sea_level=4)])
+def test_flight_waves_are_the_plant_waves(spec: FlightSpec) -> None:
+    got, want = review.flight_waves(spec), Plant(spec.plant_config()).waves
+    assert got.encounter == want.encounter
+    for k in ("amplitude_m", "omega_rad_s", "phase_rad"):
+        assert np.array_equal(getattr(got, k), getattr(want, k)), k
+
+
 def test_mode_lane_follows_mode_events() -> None:
     sc = PaperScenario()
     ev = [(50.0, "INFO", "mode GUIDED"), (130.0, "INFO", "mode AUTO")]
