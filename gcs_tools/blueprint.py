@@ -29,8 +29,10 @@ _TIME_SERIES: tuple[tuple[str, tuple[tuple[str, tuple[str, ...]], ...]], ...] = 
         ("NDO gain L(X)", ("disturbance/ndo_gain",)),
     )),
     ("Controls", (
-        ("thrust T (N) and its limit", ("controls/thrust_n", "controls/throttle_pct")),
-        ("elevator delta_e (deg) and +-30 deg", ("controls/elevator_deg",)),
+        ("thrust T (N) and its limits", ("controls/thrust_n", "controls/thrust_limits_n",
+                                          "controls/throttle_pct")),
+        ("elevator delta_e (deg) and +-30 deg", ("controls/elevator_deg",
+                                                 "controls/elevator_limits_deg")),
     )),
     ("Attitude and speed", (
         ("pitch theta, theta_d; alpha, gamma (deg)", ("attitude/pitch_deg",
@@ -65,11 +67,11 @@ def _whole_flight(duration_s: float | None) -> rrb.TimeAxis:
 
 def review_blueprint(prefixes: Sequence[str] = ("",), with_3d: bool = True,
                      named_values: bool = False, duration_s: float | None = None,
-                     timeline: str = "sim_time", live: bool = False) -> rrb.Blueprint:
+                     timeline: str = "sim_time") -> rrb.Blueprint:
     """The review layout; ``prefixes`` are the runs' entity prefixes ("" for a single run,
     "/<label>" for an overlay); ``named_values`` adds a view of NAMED_VALUE_FLOAT (logs);
-    ``duration_s`` (sim time) fixes the plots' x axis to the flight (else all the data);
-    ``live``: the time cursor follows the newest data (else it rests at the end)."""
+    ``duration_s`` (sim time) fixes the plots' x axis to the flight (else all the data).
+    The time cursor follows the newest data: the end of a finished flight."""
     prefixes = [p.rstrip("/") for p in prefixes]
     panels: list[rrb.Container | rrb.View] = []
     for panel, views in _TIME_SERIES:
@@ -101,4 +103,4 @@ def review_blueprint(prefixes: Sequence[str] = ("",), with_3d: bool = True,
                      row_shares=[4.0, 1.2]),
         rrb.BlueprintPanel(state="collapsed"), rrb.SelectionPanel(state="collapsed"),
         rrb.TimePanel(state="collapsed", timeline=timeline,
-                      play_state="following" if live else "paused"))
+                      play_state="following"))

@@ -10,6 +10,7 @@ import argparse
 import os
 import sys
 import threading
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -108,10 +109,12 @@ def with_rerun(run: Callable[[argparse.Namespace], int]) -> Callable[[argparse.N
         try:
             code = run(args)
         finally:
+            t_end = time.perf_counter()
             starter.join()
             live = box.get("live")
             if live is not None:
                 live.finish()
+            finish_s = time.perf_counter() - t_end
         if live is None or live.error is not None:
             err = box.get("error") or (live.error if live is not None else None)
             print(f"gcs sim: rerun logging failed: {err!r}; rebuild the recording with "
@@ -119,7 +122,8 @@ def with_rerun(run: Callable[[argparse.Namespace], int]) -> Callable[[argparse.N
             return code
         where = f" and {live.url}" if sink.kind != "file" else ""
         print(f"  rerun: {live.logger.rows if live.logger else 0} frames in {live.batches} "
-              f"batches to {live.rrd}{where} (look: gcs review {live.rrd} --serve)")
+              f"batches to {live.rrd}{where}, {finish_s:.2f} s after the flight (look: "
+              f"gcs review {live.rrd} --serve)")
         if sink.kind == "serve":
             from gcs_tools import review
 

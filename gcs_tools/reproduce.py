@@ -87,6 +87,8 @@ def register(sub: Any) -> None:
                    help="directory for the PNG figures and results.md")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help="worker processes (default: os.cpu_count())")
+    p.add_argument("--rrd", type=Path, default=None, metavar="FILE",
+                   help="also overlay the kept (seed-0) flights in one rerun recording")
     p.set_defaults(func=run)
 
 
@@ -425,6 +427,10 @@ def run(args: argparse.Namespace) -> int:
               for r in records if r.series is not None}
     args.out.mkdir(parents=True, exist_ok=True)
     written = figures.draw_all(series, controllers, levels, args.out)
+    if args.rrd is not None:
+        from gcs_tools.review import reproduce_rrd
+
+        reproduce_rrd([(r.run, r.series) for r in records if r.series is not None], args.rrd)
 
     doc = {"command": command, "code_revision": revision, "jobs": jobs, "elapsed_s": elapsed_s,
            "runs": runs,

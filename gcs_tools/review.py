@@ -84,12 +84,8 @@ PLOTS: tuple[Plot, ...] = (
     Plot("disturbance/d_m_s2", ("d_m_s2 (true, -eta_ddot)", "d_hat_m_s2 (NDO)"),
          ((239, 83, 80), (102, 187, 106)), ("d_m_s2", "d_hat_m_s2")),
     Plot("disturbance/ndo_gain", ("L(X) ndo_gain",), ((171, 71, 188),), ("ndo_gain",)),
-    Plot("controls/thrust_n", ("thrust_n", "thrust_max_n (800 N)", "thrust_min_n"),
-         ((255, 202, 40), (229, 57, 53), (229, 57, 53)), ("thrust_n",), (1.6, 1.0, 1.0)),
-    Plot("controls/elevator_deg", ("elevator_deg", "elevator_max_deg (+30)",
-                                   "elevator_min_deg (-30)"),
-         ((126, 87, 194), (229, 57, 53), (229, 57, 53)), ("elevator_rad",),
-         (1.6, 1.0, 1.0)),
+    Plot("controls/thrust_n", ("thrust_n",), ((255, 202, 40),), ("thrust_n",)),
+    Plot("controls/elevator_deg", ("elevator_deg",), ((126, 87, 194),), ("elevator_rad",)),
     Plot("attitude/pitch_deg", ("theta_deg", "theta_d_deg (reference)"),
          ((66, 165, 245), (255, 255, 255)), ("theta_rad", "theta_d_rad")),
     Plot("attitude/q_deg_s", ("q_deg_s",), ((38, 166, 154),), ("q_rad_s",)),
@@ -102,12 +98,20 @@ PLOTS: tuple[Plot, ...] = (
 )
 """The review's time-series entities (relative to a run prefix) and what they need."""
 
+LIMITS: tuple[tuple[Plot, tuple[float, ...]], ...] = (
+    (Plot("controls/thrust_limits_n", ("thrust_max_n (800 N)", "thrust_min_n (0 N)"),
+          ((229, 57, 53), (229, 57, 53)), ("thrust_n",), (1.0, 1.0)),
+     (THRUST_MAX_N, _AIRFRAME.thrust_min_n)),
+    (Plot("controls/elevator_limits_deg", ("elevator_max_deg (+30)", "elevator_min_deg (-30)"),
+          ((229, 57, 53), (229, 57, 53)), ("elevator_rad",), (1.0, 1.0)),
+     (ELEVATOR_MAX_DEG, -ELEVATOR_MAX_DEG)),
+)
+"""Actuator limits (Table 2), drawn as constant lines: two rows per batch, not one per frame."""
+
 
 def plot_columns(series: Series) -> list[tuple[Plot, NDArray[np.float64]]]:
     """Each plot whose signals ``series`` has, with its (n, k) values (degrees at this edge)."""
-    n = len(series["t_s"])
     out: list[tuple[Plot, NDArray[np.float64]]] = []
-    full = np.full(n, 1.0)
     for p in PLOTS:
         if not all(k in series for k in p.needs):
             continue
@@ -115,11 +119,6 @@ def plot_columns(series: Series) -> list[tuple[Plot, NDArray[np.float64]]]:
         if p.entity == "height/tracking_m":
             cols = [s["h_d_m"] * (1.0 - BAND_FRACTION), s["h_d_m"] * (1.0 + BAND_FRACTION),
                     s["h_d_m"], s["h_m"]]  # h last: drawn on top
-        elif p.entity == "controls/thrust_n":
-            cols = [s["thrust_n"], THRUST_MAX_N * full, _AIRFRAME.thrust_min_n * full]
-        elif p.entity == "controls/elevator_deg":
-            cols = [np.degrees(s["elevator_rad"]), ELEVATOR_MAX_DEG * full,
-                    -ELEVATOR_MAX_DEG * full]
         elif p.entity == "stability/sqrt_lyapunov":
             with np.errstate(invalid="ignore"):
                 cols = [np.sqrt(s["lyapunov"])]
@@ -150,10 +149,10 @@ class View3D:
     ahead_m: float = 300.0
     behind_m: float = 150.0
     half_width_m: float = 60.0
-    n_along: int = 91
+    n_along: int = 61
     pose_rate_hz: float = 25.0
     trail_s: float = 30.0
-    trail_rate_hz: float = 5.0
+    trail_rate_hz: float = 2.0
     aircraft_scale: float = 4.0
     """The aircraft box is drawn this many times its size (3 m is a dot over 450 m of sea)."""
     follow_aircraft: bool = True
@@ -428,6 +427,13 @@ class FlightLogger:
             self._style(p)
             self.rec.send_columns(self.path(p.entity), indexes=[time_col],
                                   columns=rr.Scalars.columns(scalars=values))
+        ends = rr.TimeColumn(SIM_TIME, duration=sim_time_ns(t[[0, -1]]))
+        for p, limits in LIMITS:
+            if all(k in series for k in p.needs):
+                self._style(p)
+                self.rec.send_columns(self.path(p.entity), indexes=[ends],
+                                      columns=rr.Scalars.columns(scalars=np.array(
+                                          [limits, limits], dtype=float)))
         if self.view is not None and all(k in series for k in ("x_m", "h_cal_m", "theta_rad")):
             self._log_3d(series, t)
         self.rows += len(t)
@@ -758,8 +764,7 @@ class SimRerun:
             sinks.insert(0, rr.GrpcSink(self.url))
         rec.set_sinks(*sinks)
         rec.send_blueprint(review_blueprint([""], with_3d=self.view is not None,
-                                            duration_s=self.spec.scenario.duration_s,
-                                            live=self.kind != "file"))
+                                            duration_s=self.spec.scenario.duration_s))
         rec.send_recording_name(f"gcs sim {self.spec.key()}")
         waves = flight_waves(self.spec) if self.view is not None else None
         log = FlightLogger(rec, waves=waves, view=self.view)
@@ -1116,6 +1121,17 @@ def compare_series_rrd(runs: Sequence[tuple[str, Series, FlightSpec | None, str]
     rec.send_blueprint(review_blueprint([f"/{r[0]}" for r in runs], with_3d=False))
     rec.flush()
     rec.disconnect()
+
+
+def reproduce_rrd(runs: Sequence[tuple[dict[str, Any], Series]], rrd: Path) -> list[str]:
+    """``gcs reproduce --rrd``: its kept (seed-0, downsampled) flights overlaid, one prefix
+    per run key; ``runs`` are (JSON run object, series)."""
+    items = []
+    for run, series in runs:
+        spec = spec_from_summary(run)
+        items.append((str(run["key"]), series, spec, str(run.get("outcome", "completed"))))
+    compare_series_rrd(items, rrd)
+    return [i[0] for i in items]
 
 
 def serve_rrd(rrd: Path, web_port: int = 9090, grpc_port: int = 9876,

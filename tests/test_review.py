@@ -100,10 +100,12 @@ def assert_series_equal(rrd: Path, series: dict[str, np.ndarray]) -> None:
     assert np.array_equal(d[:, 0], series["d_m_s2"])
     _, thrust = read_scalars(rrd, "/controls/thrust_n")
     assert np.array_equal(thrust[:, 0], series["thrust_n"])
-    assert np.all(thrust[:, 1] == 800.0)
     _, elev = read_scalars(rrd, "/controls/elevator_deg")
     assert np.array_equal(elev[:, 0], np.degrees(series["elevator_rad"]))
-    assert np.all(elev[:, 1] == 30.0) and np.all(elev[:, 2] == -30.0)
+    t_lim, lim = read_scalars(rrd, "/controls/thrust_limits_n")
+    assert t_lim[0] == 0 and t_lim[-1] == t[-1] and np.all(lim == [800.0, 0.0])
+    _, lim = read_scalars(rrd, "/controls/elevator_limits_deg")
+    assert np.all(lim == [30.0, -30.0])
 
 
 def verify(rrd: Path) -> subprocess.CompletedProcess[str]:
@@ -520,3 +522,20 @@ def test_serve_starts_and_stops_a_local_web_viewer(tmp_path: Path) -> None:
     assert f"http://127.0.0.1:{web}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc}" in r.stderr
     assert verify(tmp_path / "flight.rrd").returncode == 0
     assert not review._listening(web) and not review._listening(grpc)
+
+
+def test_reproduce_rrd_overlays_the_kept_flights(tmp_path: Path) -> None:
+    """gcs reproduce --rrd: the seed-0 series it keeps (every 10th frame), one prefix per key."""
+    from gcs_tools.reproduce import fly_case
+
+    recs = [fly_case(FlightSpec(controller=c, scenario=PaperScenario(duration_s=20.0)), True)
+            for c in ("ndoab", "bs")]
+    labels = review.reproduce_rrd([(r.run, r.series) for r in recs if r.series is not None],
+                                  tmp_path / "grid.rrd")
+    assert labels == ["ndoab-L7-paper-fixed-s0", "bs-L7-paper-fixed-s0"]
+    for label, r in zip(labels, recs, strict=True):
+        assert r.series is not None
+        t, v = read_scalars(tmp_path / "grid.rrd", f"/{label}/height/tracking_m")
+        assert np.array_equal(t, ns(r.series["t_s"]))
+        assert np.array_equal(v[:, column("height/tracking_m", "h_m")], r.series["h_m"])
+    assert verify(tmp_path / "grid.rrd").returncode == 0
