@@ -13,8 +13,12 @@ Modes, interleaved round-robin so that machine load hits them alike:
 
 Per run: ``wall_s`` (the whole command, start to exit: what a user waits for), ``flight_s``
 (gcs sim's own ``wall_time_s``: launch to both processes stopped, i.e. the lockstep flight),
-``cpu_s`` (user + system CPU of the command and every process it waited for).
-Goal: median ``wall_s`` overhead of ``file`` and ``connect`` <= 10 % of ``none``.
+``cpu_s`` (user + system CPU of the command and every process it waited for) and
+``gcs_cpu_s`` (CPU of the gcs process alone, all its threads: where the logging runs).
+``logging_cpu_s`` = median gcs_cpu_s of a mode - that of ``none``: the logging's own cost,
+which machine load barely changes (wall times on a shared machine do).
+Goal: logging cost <= 10 % of the SITL run time (median ``wall_s`` of ``none``), both as
+wall-time overhead and as ``logging_cpu_s``.
 Rerun analytics are off (RERUN_ANALYTICS=0, a temporary XDG_CONFIG_HOME).
 """
 
@@ -34,6 +38,14 @@ from pathlib import Path
 from typing import Any
 
 MODES = ("none", "file", "connect", "serve")
+_GCS_WITH_RUSAGE = (
+    "import json, resource, sys\n"
+    "from gcs_tools.__main__ import main\n"
+    "code = main(sys.argv[1:])\n"
+    "r = resource.getrusage(resource.RUSAGE_SELF)\n"
+    "print(json.dumps({'gcs_cpu_s': r.ru_utime + r.ru_stime}), file=sys.stderr)\n"
+    "sys.exit(code)\n")
+"""`gcs ...` that reports the CPU time of its own process (every thread, no children)."""
 
 
 def _free_port() -> int:
@@ -52,7 +64,7 @@ def one_run(mode: str, duration_s: float, tmp: Path, env: dict[str, str]) -> dic
     from gcs_tools.review import _wait_port, rerun_cli, stop_server
 
     out = tmp / f"run-{mode}"
-    argv = [sys.executable, "-m", "gcs_tools", "sim", "--quiet", "--out", str(out),
+    argv = [sys.executable, "-c", _GCS_WITH_RUSAGE, "sim", "--quiet", "--out", str(out),
             "--duration", str(duration_s)]
     server = None
     if mode == "none":
@@ -78,9 +90,11 @@ def one_run(mode: str, duration_s: float, tmp: Path, env: dict[str, str]) -> dic
     if r.returncode != 0:
         raise RuntimeError(f"gcs sim --rerun {mode} failed: {r.stdout[-500:]} {r.stderr[-500:]}")
     summary = json.loads((out / "summary.json").read_text())
+    gcs_cpu = json.loads(r.stderr.strip().splitlines()[-1])["gcs_cpu_s"]
     rrd = out / "flight.rrd"
     return {"mode": mode, "wall_s": wall, "flight_s": summary["wall_time_s"],
             "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
+            "gcs_cpu_s": gcs_cpu,
             "rtf": summary["rtf"], "rrd_bytes": rrd.stat().st_size if rrd.exists() else 0}
 
 
@@ -102,23 +116,29 @@ def main() -> int:
                 print(f"  repeat {i + 1} {mode:8s} wall {run['wall_s']:6.2f} s  flight "
                       f"{run['flight_s']:6.2f} s  cpu {run['cpu_s']:6.2f} s", flush=True)
     med = {m: {k: statistics.median(r[k] for r in runs if r["mode"] == m)
-               for k in ("wall_s", "flight_s", "cpu_s", "rtf", "rrd_bytes")} for m in MODES}
+               for k in ("wall_s", "flight_s", "cpu_s", "gcs_cpu_s", "rtf", "rrd_bytes")}
+           for m in MODES}
     base = med["none"]
     for m in MODES:
         med[m]["wall_overhead_pct"] = 100.0 * (med[m]["wall_s"] / base["wall_s"] - 1.0)
         med[m]["flight_overhead_pct"] = 100.0 * (med[m]["flight_s"] / base["flight_s"] - 1.0)
         med[m]["cpu_overhead_pct"] = 100.0 * (med[m]["cpu_s"] / base["cpu_s"] - 1.0)
+        med[m]["logging_cpu_s"] = med[m]["gcs_cpu_s"] - base["gcs_cpu_s"]
+        med[m]["logging_cpu_pct"] = 100.0 * med[m]["logging_cpu_s"] / base["wall_s"]
     print(f"\ngcs sim, {args.duration:g} s flight, median of {args.repeats} (load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores at the end)")
-    print(f"{'mode':8s} {'wall s':>8s} {'+%':>7s} {'flight s':>9s} {'+%':>7s} {'cpu s':>7s} "
-          f"{'+%':>7s} {'rrd MB':>7s}")
+    print(f"{'mode':8s} {'wall s':>7s} {'+%':>6s} {'flight s':>8s} {'+%':>6s} {'cpu s':>6s} "
+          f"{'gcs cpu s':>9s} {'logging cpu s':>13s} {'% of run':>8s} {'rrd MB':>6s}")
     for m in MODES:
         x = med[m]
-        print(f"{m:8s} {x['wall_s']:8.2f} {x['wall_overhead_pct']:7.1f} {x['flight_s']:9.2f} "
-              f"{x['flight_overhead_pct']:7.1f} {x['cpu_s']:7.2f} {x['cpu_overhead_pct']:7.1f} "
-              f"{x['rrd_bytes'] / 1e6:7.1f}")
-    ok = all(med[m]["wall_overhead_pct"] <= 10.0 for m in ("file", "connect"))
-    print(f"goal (file and connect <= 10 % of the SITL run time): {'met' if ok else 'NOT met'}")
+        print(f"{m:8s} {x['wall_s']:7.2f} {x['wall_overhead_pct']:6.1f} {x['flight_s']:8.2f} "
+              f"{x['flight_overhead_pct']:6.1f} {x['cpu_s']:6.2f} {x['gcs_cpu_s']:9.2f} "
+              f"{x['logging_cpu_s']:13.2f} {x['logging_cpu_pct']:8.1f} "
+              f"{x['rrd_bytes'] / 1e6:6.1f}")
+    ok = all(med[m]["wall_overhead_pct"] <= 10.0 and med[m]["logging_cpu_pct"] <= 10.0
+             for m in ("file", "connect"))
+    print(f"goal (file and connect: wall overhead and logging CPU <= 10 % of the SITL run "
+          f"time): {'met' if ok else 'NOT met'}")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps({
         "duration_s": args.duration, "repeats": args.repeats, "cpu_count": os.cpu_count(),

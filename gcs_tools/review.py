@@ -254,12 +254,9 @@ def _grid_indices(t_s: NDArray[np.float64], next_t_s: float, rate_hz: float
 
 # ---- computation: events and modes ----------------------------------------------------------
 
-def flight_events(scenario: PaperScenario, t_end_s: float, outcome: str,
-                  summary: dict[str, Any] | None = None, start_text: str = "flight start",
-                  extra: Iterable[Event] = ()) -> list[Event]:
-    """Flight start, descent start/end (when reached), the end with its outcome and, for an
-    impact or a lost link, that event; plus ``extra`` (later: commands, ACKs, parameters)."""
-    s = summary or {}
+def scheduled_events(scenario: PaperScenario, t_end_s: float,
+                     start_text: str = "flight start") -> list[Event]:
+    """What the scenario schedules, up to ``t_end_s``: flight start, descent start and end."""
     ev: list[Event] = [(0.0, "INFO", start_text)]
     if t_end_s >= scenario.cruise_s:
         ev.append((scenario.cruise_s, "INFO",
@@ -268,6 +265,16 @@ def flight_events(scenario: PaperScenario, t_end_s: float, outcome: str,
     if t_end_s >= scenario.cruise_s + scenario.descent_s:
         ev.append((scenario.cruise_s + scenario.descent_s, "INFO",
                    f"descent end: holding h_d = {scenario.final_h_m:g} m"))
+    return ev
+
+
+def flight_events(scenario: PaperScenario, t_end_s: float, outcome: str,
+                  summary: dict[str, Any] | None = None, start_text: str = "flight start",
+                  extra: Iterable[Event] = ()) -> list[Event]:
+    """The scheduled events reached, the end with its outcome and, for an impact or a lost
+    link, that event; plus ``extra`` (later: commands, ACKs, parameter changes)."""
+    s = summary or {}
+    ev = scheduled_events(scenario, t_end_s, start_text)
     if outcome == "impact":
         ev.append((t_end_s, "CRITICAL", f"IMPACT with the sea surface at t = {t_end_s:.2f} s"))
     elif outcome == "link_lost":
@@ -377,6 +384,7 @@ class FlightLogger:
         self._next_pose_t = 0.0
         self._next_trail_t = 0.0
         self._trail = np.zeros((0, 4))  # t, x, y, z of trail samples
+        self._sent: set[tuple[str, float, str, str]] = set()  # events and modes already out
 
     def path(self, entity: str) -> str:
         return f"{self.prefix}/{entity}"
@@ -497,10 +505,11 @@ class FlightLogger:
                                   [1] * len(ts)))
 
     def log_events(self, events: Sequence[Event], timeline: str = SIM_TIME) -> None:
-        """Events as a TextLog lane (sorted by time)."""
-        if not events:
+        """Events as a TextLog lane (sorted by time; one already logged is not repeated)."""
+        ev = sorted((e for e in events if ("event", *e) not in self._sent), key=lambda e: e[0])
+        if not ev:
             return
-        ev = sorted(events, key=lambda e: e[0])
+        self._sent.update(("event", *e) for e in ev)
         t = np.array([e[0] for e in ev], dtype=float)
         self.rec.send_columns(self.path("events"),
                               indexes=[rr.TimeColumn(timeline, duration=sim_time_ns(t))],
@@ -508,9 +517,11 @@ class FlightLogger:
                                                          level=[e[1] for e in ev]))
 
     def log_modes(self, changes: Sequence[tuple[float, str]], timeline: str = SIM_TIME) -> None:
-        """The mode lane as StateChange rows."""
+        """The mode lane as StateChange rows (one already logged is not repeated)."""
+        changes = [c for c in changes if ("mode", c[0], c[1], "") not in self._sent]
         if not changes:
             return
+        self._sent.update(("mode", c[0], c[1], "") for c in changes)
         t = np.array([c[0] for c in changes], dtype=float)
         self.rec.send_columns(self.path("mode"),
                               indexes=[rr.TimeColumn(timeline, duration=sim_time_ns(t))],
@@ -563,13 +574,27 @@ def run_properties(spec: FlightSpec | None, source: str, summary: dict[str, Any]
     return props
 
 
-def finish_flight(log: FlightLogger, spec: FlightSpec | None, outcome: str,
-                  summary: dict[str, Any] | None, events: Sequence[Event] = ()) -> None:
-    """Events, modes and the outcome properties once the flight's rows are in."""
+def _scenario_start(spec: FlightSpec | None) -> tuple[PaperScenario, str]:
     scenario = spec.scenario if spec is not None else PaperScenario()
     start = "flight start" if spec is None else (
         f"flight start: {spec.controller} over sea level {spec.sea_level} ({spec.preset}, "
         f"{spec.encounter}), seed {spec.seed}")
+    return scenario, start
+
+
+def log_progress(log: FlightLogger, spec: FlightSpec | None,
+                 events: Sequence[Event] = ()) -> None:
+    """While flying: the scheduled events and mode changes reached so far, and ``events``."""
+    scenario, start = _scenario_start(spec)
+    ev = scheduled_events(scenario, log.t_end_s, start) + list(events)
+    log.log_events(ev)
+    log.log_modes(mode_changes(scenario, log.t_end_s, "completed", ev))
+
+
+def finish_flight(log: FlightLogger, spec: FlightSpec | None, outcome: str,
+                  summary: dict[str, Any] | None, events: Sequence[Event] = ()) -> None:
+    """Events, modes and the outcome properties once the flight's rows are in."""
+    scenario, start = _scenario_start(spec)
     ev = flight_events(scenario, log.t_end_s, outcome, summary, start, events)
     log.log_events(ev)
     log.log_modes(mode_changes(scenario, log.t_end_s, outcome, ev))
@@ -775,6 +800,7 @@ class SimRerun:
         s = self.tail.read(final)
         if s is not None and self.logger is not None:
             self.logger.log_series(s)
+            log_progress(self.logger, self.spec)
             self.batches += 1
 
     def _loop(self) -> None:
@@ -1139,7 +1165,8 @@ def serve_rrd(rrd: Path, web_port: int = 9090, grpc_port: int = 9876,
     """Serve an .rrd with the web viewer on 127.0.0.1 until Ctrl-C (or ``hold_s``)."""
     server = start_server(web_port, grpc_port, [rrd])
     try:
-        hold(hold_s, f"serving {rrd} on http://127.0.0.1:{web_port}")
+        hold(hold_s, f"serving {rrd}: open http://127.0.0.1:{web_port}/?url=rerun%2Bhttp%3A%2F%2F"
+                     f"127.0.0.1%3A{grpc_port}%2Fproxy")
     finally:
         stop_server(server)
     return 0

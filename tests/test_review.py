@@ -476,6 +476,12 @@ def test_killed_gcs_leaves_a_readable_flight_rrd_up_to_the_last_flush(tmp_path: 
     assert n >= 1500
     assert np.array_equal(t, ns(series["t_s"][:n]))
     assert np.array_equal(v[:, column("height/tracking_m", "h_m")], series["h_m"][:n])
+    with pytest.warns(RerunWarning, match="no footer"):  # logged while flying
+        assert read_strings(tmp_path / "flight.rrd", "/events", "TextLog:text")[0].startswith(
+            "flight start")
+    with pytest.warns(RerunWarning, match="no footer"):
+        assert read_strings(tmp_path / "flight.rrd", "/mode", "StateChange:state")[0] == \
+            "AUTO: cruise"
     assert (tmp_path / "flight.tlog").stat().st_size > 0
     r = gcs("review", str(tmp_path), "-o", str(tmp_path / "rebuilt.rrd"))
     assert r.returncode == 0, r.stdout + r.stderr
@@ -506,6 +512,13 @@ def test_connect_streams_the_flight_to_a_running_server(tmp_path: Path) -> None:
         r = gcs("sim", "--quiet", "--out", str(tmp_path / "run"), "--duration", "20",
                 "--rerun", "connect", f"rerun+http://127.0.0.1:{port}/proxy")
         assert r.returncode == 0, r.stdout + r.stderr
+        # the server writes what it received on its own time: until the file stops growing
+        deadline, last, stable_since = time.monotonic() + 15.0, -1, time.monotonic()
+        while time.monotonic() < deadline and time.monotonic() - stable_since < 1.0:
+            size = got.stat().st_size if got.exists() else 0
+            if size != last:
+                last, stable_since = size, time.monotonic()
+            time.sleep(0.1)
     finally:
         review.stop_server(server)
     series = merged_series(tmp_path / "run")
