@@ -45,6 +45,8 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="HOST:PORT",
                    help="also push telemetry to this listening ground station (repeatable; "
                         "default 127.0.0.1:14550, where QGroundControl/MAVProxy udpin listen)")
+    p.add_argument("--gcs-port-fallback", action="store_true",
+                   help="if the --gcs-bind port is taken, bind a free one (printed in READY)")
     p.add_argument("--no-gcs", action="store_true", help="no GCS link at all")
     p.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
                    help="MAVLink 2 signing on the GCS link: 64 hex digits or a passphrase "
@@ -104,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     targets = tuple(args.gcs_target) if args.gcs_target is not None else (("127.0.0.1", 14550),)
     opts = ProcessOptions(plant_bind=args.bind, sysid=args.sysid,
                           gcs_bind=None if args.no_gcs else args.gcs_bind,
+                          gcs_port_fallback=args.gcs_port_fallback,
                           gcs_targets=() if args.no_gcs else targets, signing_key=key,
                           plant_timeout_s=args.plant_timeout,
                           exit_on_link_loss=args.exit_on_link_loss, out_dir=args.out)

@@ -25,6 +25,7 @@ EXIT_OK, EXIT_USAGE, EXIT_LINK_LOST = 0, 2, 3
 class ProcessOptions:
     plant_bind: tuple[str, int] = ("127.0.0.1", 0)
     gcs_bind: tuple[str, int] | None = ("127.0.0.1", 14555)
+    gcs_port_fallback: bool = False  # bind a free port when gcs_bind's is taken
     gcs_targets: tuple[tuple[str, int], ...] = (("127.0.0.1", 14550),)
     signing_key: bytes | None = None
     sysid: int = 1
@@ -53,7 +54,14 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO = sys
     if opts.gcs_bind is not None:
         gcs_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
-            gcs_sock.bind(opts.gcs_bind)
+            try:
+                gcs_sock.bind(opts.gcs_bind)
+            except OSError as e:
+                if not opts.gcs_port_fallback:
+                    raise
+                print(f"autopilot: GCS port {opts.gcs_bind[1]} busy ({e.strerror}); using a "
+                      "free port instead", file=log, flush=True)
+                gcs_sock.bind((opts.gcs_bind[0], 0))
         except OSError as e:
             print(f"autopilot: error: cannot bind the GCS link to "
                   f"{opts.gcs_bind[0]}:{opts.gcs_bind[1]}: {e} (use --gcs-bind HOST:PORT)",

@@ -7,7 +7,6 @@ import json
 import math
 import os
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -125,21 +124,6 @@ class _Child:
         return int(self.proc.returncode)
 
 
-def _gcs_port(requested: int | None, default: int = 14555) -> int:
-    """The requested port, else 14555 when free, else any free port (several sims at once)."""
-    if requested is not None:
-        return requested
-    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    try:
-        probe.bind(("127.0.0.1", default))
-        return default
-    except OSError:
-        probe.bind(("127.0.0.1", 0))
-        return int(probe.getsockname()[1])
-    finally:
-        probe.close()
-
-
 def _argv(module: str) -> list[str]:
     return [sys.executable, "-m", module]
 
@@ -201,7 +185,10 @@ def run(args: argparse.Namespace) -> int:
         "--paper-gains", str(args.sea_state), "--rate", str(args.rate), "--out", str(out),
         "--exit-on-link-loss", "--plant-timeout", str(args.link_timeout)]
     ap_argv += [a for k, v in params.items() if k != "CTRL_TYPE" for a in ("--param", f"{k}={v}")]
-    ap_argv += ["--gcs-bind", f"127.0.0.1:{_gcs_port(args.gcs_port)}"]
+    if args.gcs_port is None:  # 14555, or a free port if that one is taken (several sims)
+        ap_argv += ["--gcs-bind", "127.0.0.1:14555", "--gcs-port-fallback"]
+    else:
+        ap_argv += ["--gcs-bind", f"127.0.0.1:{args.gcs_port}"]
     if args.signing_key is not None:
         ap_argv += ["--signing-key", str(args.signing_key)]
     t0 = time.perf_counter()
