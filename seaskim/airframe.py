@@ -10,12 +10,17 @@ Pure maths on floats: no I/O, no numpy (numpy is slow on 6-element vectors).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from functools import cached_property
 from typing import NamedTuple
 
 G_M_S2 = 9.81
 """Gravity (paper Table 3)."""
+
+
+_Derivative = Callable[[float, float, float, float, float, float],
+                       tuple[float, float, float, float, float, float]]
 
 
 class _Coeffs(NamedTuple):
@@ -65,6 +70,10 @@ class AirframeParams:
 
 
     @cached_property
+    def _derivative(self) -> _Derivative:
+        return _make_derivative(self)
+
+    @cached_property
     def _coeffs(self) -> _Coeffs:
         rho_s = self.air_density_kg_m3 * self.wing_area_m2
         return _Coeffs(0.5 * rho_s, 0.5 * rho_s * self.chord_m / self.pitch_inertia_kg_m2,
@@ -112,25 +121,38 @@ def state_derivative(p: AirframeParams, s: State | tuple[float, ...], thrust_n: 
 
     Thrust and elevator are applied as given: limits are the caller's job (the plant).
     """
-    _, _, v, gamma, theta, q = s
-    alpha = theta - gamma
+    return p._derivative(s[2], s[3], s[4], s[5], thrust_n, elevator_rad)
+
+
+def _make_derivative(p: AirframeParams) -> _Derivative:
+    """The equations of spec section 1 with every constant of ``p`` bound once.
+
+    xdot = V cos(gamma), h_caldot = V sin(gamma),
+    Vdot = (T cos(alpha) - D)/m - g sin(gamma),
+    gammadot = (T sin(alpha) + L)/(m V) - g cos(gamma)/V,  thetadot = q,
+    qdot = qbar S c (Cm0 + Cma alpha + Cmq c q/(2V) + Cmde de)/Jy,
+    L = qbar S (CL0 + CLa alpha), D = qbar S (CD0 + CDa alpha), alpha = theta - gamma.
+    (A closure over locals: this is the hot path, ~40 % faster than attribute lookups.)
+    """
     c = p._coeffs
-    v2 = v * v
-    qs = c.half_rho_s * v2  # inlined lift_drag_n and _cm_free: this is the hot path
-    lift = qs * (p.cl0 + p.cl_alpha * alpha)
-    drag = qs * (p.cd0 + p.cd_alpha * alpha)
-    sg, cg = math.sin(gamma), math.cos(gamma)
-    qdot = c.half_rho_sc_over_j * v2 * (p.cm0 + p.cm_alpha * alpha
-                                        + p.cm_q * p.chord_m * q / (2.0 * v)
-                                        + p.cm_de * elevator_rad)
-    return (
-        v * cg,
-        v * sg,
-        (thrust_n * math.cos(alpha) - drag) * c.inv_m - G_M_S2 * sg,
-        ((thrust_n * math.sin(alpha) + lift) * c.inv_m - G_M_S2 * cg) / v,
-        q,
-        qdot,
-    )
+    half_rho_s, k_q, inv_m, g = c.half_rho_s, c.half_rho_sc_over_j, c.inv_m, G_M_S2
+    cl0, cla, cd0, cda = p.cl0, p.cl_alpha, p.cd0, p.cd_alpha
+    cm0, cma, cmq_c_2, cmde = p.cm0, p.cm_alpha, 0.5 * p.cm_q * p.chord_m, p.cm_de
+    sin, cos = math.sin, math.cos
+
+    def derivative(v: float, gamma: float, theta: float, q: float, thrust_n: float,
+                   elevator_rad: float) -> tuple[float, float, float, float, float, float]:
+        alpha = theta - gamma
+        v2 = v * v
+        qs = half_rho_s * v2
+        sg, cg = sin(gamma), cos(gamma)
+        return (v * cg, v * sg,
+                (thrust_n * cos(alpha) - qs * (cd0 + cda * alpha)) * inv_m - g * sg,
+                ((thrust_n * sin(alpha) + qs * (cl0 + cla * alpha)) * inv_m - g * cg) / v,
+                q,
+                k_q * v2 * (cm0 + cma * alpha + cmq_c_2 * q / v + cmde * elevator_rad))
+
+    return derivative
 
 
 class Channel(NamedTuple):
@@ -212,18 +234,19 @@ def trim_level(p: AirframeParams, v_m_s: float) -> Trim:
 
 def rk4_step(p: AirframeParams, s: State, thrust_n: float, elevator_rad: float,
              dt_s: float) -> State:
-    """One classical Runge-Kutta 4 step with the inputs held over ``dt_s``."""
-    f = state_derivative
+    """One classical Runge-Kutta 4 step with the inputs held over ``dt_s``.
+
+    The derivative does not depend on x and h_cal, so stages pass only (V, gamma, theta, q).
+    """
+    f = p._derivative
+    T, de = thrust_n, elevator_rad
     x0, x1, x2, x3, x4, x5 = s
     h = 0.5 * dt_s
-    a0, a1, a2, a3, a4, a5 = f(p, s, thrust_n, elevator_rad)
-    b0, b1, b2, b3, b4, b5 = f(p, (x0 + h * a0, x1 + h * a1, x2 + h * a2, x3 + h * a3,
-                                   x4 + h * a4, x5 + h * a5), thrust_n, elevator_rad)
-    c0, c1, c2, c3, c4, c5 = f(p, (x0 + h * b0, x1 + h * b1, x2 + h * b2, x3 + h * b3,
-                                   x4 + h * b4, x5 + h * b5), thrust_n, elevator_rad)
-    d0, d1, d2, d3, d4, d5 = f(p, (x0 + dt_s * c0, x1 + dt_s * c1, x2 + dt_s * c2,
-                                   x3 + dt_s * c3, x4 + dt_s * c4, x5 + dt_s * c5),
-                               thrust_n, elevator_rad)
+    a0, a1, a2, a3, a4, a5 = f(x2, x3, x4, x5, T, de)
+    b0, b1, b2, b3, b4, b5 = f(x2 + h * a2, x3 + h * a3, x4 + h * a4, x5 + h * a5, T, de)
+    c0, c1, c2, c3, c4, c5 = f(x2 + h * b2, x3 + h * b3, x4 + h * b4, x5 + h * b5, T, de)
+    d0, d1, d2, d3, d4, d5 = f(x2 + dt_s * c2, x3 + dt_s * c3, x4 + dt_s * c4,
+                               x5 + dt_s * c5, T, de)
     k = dt_s / 6.0
     return State(x0 + k * (a0 + 2.0 * (b0 + c0) + d0), x1 + k * (a1 + 2.0 * (b1 + c1) + d1),
                  x2 + k * (a2 + 2.0 * (b2 + c2) + d2), x3 + k * (a3 + 2.0 * (b3 + c3) + d3),
