@@ -22,6 +22,7 @@ from gcs_tools.cli_review import add_rerun_options, with_rerun
 from gcs_tools.flight import flight_metrics
 from gcs_tools.options import add_sea_options
 from seaskim.records import read_records
+from sitl_plant.process import TRUTH_COLUMNS
 
 EXIT_OK, EXIT_FAILED, EXIT_LINK_LOST, EXIT_IMPACT, EXIT_PROCESS_DIED = 0, 1, 3, 4, 5
 _PLANT_OUTCOME_CODE = {0: "completed", 3: "link_lost", 4: "impact", 5: "diverged"}
@@ -214,10 +215,14 @@ def run(args: argparse.Namespace) -> int:
             plant_argv += ["--speed", str(args.speed)]
         plant = _Child("sitl-plant", plant_argv, args.quiet)
         children.append(plant)
+        progress = _Progress(out / "plant_truth.f64", len(TRUTH_COLUMNS), args.rate,
+                             args.duration, enabled=not args.quiet)
         while plant.proc.poll() is None:
             if ap.proc.poll() is not None and ap_code is None:
                 ap_code = ap.proc.returncode
+            progress.show()
             time.sleep(0.05)
+        progress.done()
         plant_code = plant.stop()
         if plant_code not in _PLANT_OUTCOME_CODE and ap_code is None:
             # the plant died: give the autopilot the time to notice the silence itself
@@ -282,6 +287,41 @@ def _summarise(args: argparse.Namespace, out: Path, plant_code: int | None,
     if outcome == "completed":
         return EXIT_OK
     return {"link_lost": EXIT_LINK_LOST, "impact": EXIT_IMPACT}.get(outcome, EXIT_PROCESS_DIED)
+
+
+class _Progress:
+    """Simulated time flown so far, read from the size of the plant's truth record (flushed
+    every 0.5 s): a '\r' line on a terminal, a line every 10 s otherwise."""
+
+    def __init__(self, path: Path, n_columns: int, rate_hz: float, duration_s: float,
+                 enabled: bool) -> None:
+        self.path, self.row_bytes, self.duration_s = path, 8 * n_columns, duration_s
+        self.rate_hz = rate_hz
+        self.tty = sys.stderr.isatty()
+        self.enabled = enabled
+        self.t0 = self.last = time.monotonic()
+        self.shown = False
+
+    def show(self) -> None:
+        now = time.monotonic()
+        if not self.enabled or now - self.last < (0.5 if self.tty else 10.0):
+            return
+        self.last = now
+        try:
+            rows = self.path.stat().st_size // self.row_bytes
+        except OSError:
+            return
+        t_s = min(rows / self.rate_hz, self.duration_s)
+        frac = t_s / self.duration_s if self.duration_s > 0 else 1.0
+        line = (f"gcs sim: {t_s:7.1f} / {self.duration_s:.0f} s simulated ({100 * frac:3.0f} %)"
+                f", {now - self.t0:6.1f} s wall")
+        print(("\r" + line) if self.tty else line, end="" if self.tty else "\n",
+              file=sys.stderr, flush=True)
+        self.shown = True
+
+    def done(self) -> None:
+        if self.enabled and self.tty and self.shown:
+            print(file=sys.stderr)
 
 
 def _describe_exit(code: int | None) -> str:
