@@ -76,9 +76,10 @@ def with_rerun(run: Callable[[argparse.Namespace], int]) -> Callable[[argparse.N
         except ValueError as e:
             print(f"gcs sim: error: {e}", file=sys.stderr)
             return 2
-        if sink.kind == "none":
-            return run(args)
         out: Path = args.out
+        if sink.kind == "none":
+            (out / "flight.rrd").unlink(missing_ok=True)  # not this flight's
+            return run(args)
         out.mkdir(parents=True, exist_ok=True)
         # before the processes start: stale files of an earlier run must not be streamed
         for name in ("flight.rrd", "plant_truth.f64", "plant_truth.json",

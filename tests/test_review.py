@@ -552,3 +552,24 @@ def test_reproduce_rrd_overlays_the_kept_flights(tmp_path: Path) -> None:
         assert np.array_equal(t, ns(r.series["t_s"]))
         assert np.array_equal(v[:, column("height/tracking_m", "h_m")], r.series["h_m"])
     assert verify(tmp_path / "grid.rrd").returncode == 0
+
+
+def test_review_serve_serves_the_file_on_localhost(flight_rrd: Path) -> None:
+    import urllib.request
+
+    web, grpc = _free_tcp_port(), _free_tcp_port()
+    proc = subprocess.Popen([PY, "-m", "gcs_tools", "review", str(flight_rrd), "--serve",
+                             "--web-port", str(web), "--grpc-port", str(grpc), "--hold", "30"],
+                            env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 20.0
+        while time.monotonic() < deadline and not review._listening(web):
+            time.sleep(0.1)
+        with urllib.request.urlopen(f"http://127.0.0.1:{web}/", timeout=5) as r:
+            assert b"rerun" in r.read().lower()
+    finally:
+        proc.send_signal(signal.SIGINT)  # Ctrl-C: stop serving
+        _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, err
+    assert f"open http://127.0.0.1:{web}/?url=" in err
+    assert not review._listening(web) and not review._listening(grpc)
