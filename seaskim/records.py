@@ -18,24 +18,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 
-class RecordWriter:
-    """Write rows of floats to ``<stem>.f64`` with columns named in ``<stem>.json``."""
+class FlushingFile:
+    """An append-only binary file written in batches: the buffer goes to disk when at least
+    ``min_chunks`` are waiting and ``flush_every_s`` of wall time has passed (and on close)."""
 
-    def __init__(self, stem: Path, columns: Sequence[str], flush_every_s: float = 0.5,
-                 meta: dict[str, object] | None = None) -> None:
-        self.columns = tuple(columns)
-        stem.parent.mkdir(parents=True, exist_ok=True)
-        Path(f"{stem}.json").write_text(json.dumps({"columns": self.columns,
-                                                    "meta": meta or {}}, indent=1))
-        self._f = open(f"{stem}.f64", "wb")  # noqa: SIM115 - closed in close()
-        self._row = struct.Struct(f"<{len(self.columns)}d")
+    def __init__(self, path: Path, flush_every_s: float = 0.5, min_chunks: int = 256) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._f = open(path, "wb")  # noqa: SIM115 - closed in close()
         self._buf: list[bytes] = []
         self._flush_every_s = flush_every_s
+        self._min_chunks = min_chunks
         self._last_flush = time.monotonic()
 
-    def append(self, row: Sequence[float]) -> None:
-        self._buf.append(self._row.pack(*row))
-        if len(self._buf) >= 256 and time.monotonic() - self._last_flush >= self._flush_every_s:
+    def write(self, chunk: bytes) -> None:
+        self._buf.append(chunk)
+        if len(self._buf) >= self._min_chunks and \
+                time.monotonic() - self._last_flush >= self._flush_every_s:
             self.flush()
 
     def flush(self) -> None:
@@ -49,6 +47,28 @@ class RecordWriter:
         if not self._f.closed:
             self.flush()
             self._f.close()
+
+
+class RecordWriter:
+    """Write rows of floats to ``<stem>.f64`` with columns named in ``<stem>.json``."""
+
+    def __init__(self, stem: Path, columns: Sequence[str], flush_every_s: float = 0.5,
+                 meta: dict[str, object] | None = None) -> None:
+        self.columns = tuple(columns)
+        stem.parent.mkdir(parents=True, exist_ok=True)
+        Path(f"{stem}.json").write_text(json.dumps({"columns": self.columns,
+                                                    "meta": meta or {}}, indent=1))
+        self._file = FlushingFile(Path(f"{stem}.f64"), flush_every_s)
+        self._row = struct.Struct(f"<{len(self.columns)}d")
+
+    def append(self, row: Sequence[float]) -> None:
+        self._file.write(self._row.pack(*row))
+
+    def flush(self) -> None:
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
 
 
 def read_records(stem: Path) -> dict[str, NDArray[np.float64]]:

@@ -10,6 +10,8 @@ import struct
 import time
 from pathlib import Path
 
+from seaskim.records import FlushingFile
+
 _TS = struct.Struct(">Q")
 
 
@@ -33,31 +35,18 @@ def split_frames(datagram: bytes) -> list[bytes]:
 
 class TlogWriter:
     def __init__(self, path: Path, flush_every_s: float = 0.5) -> None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self._f = open(path, "wb")  # noqa: SIM115 - closed in close()
-        self._buf: list[bytes] = []
-        self._flush_every_s = flush_every_s
-        self._last = time.monotonic()
+        self._file = FlushingFile(path, flush_every_s, min_chunks=512)
         self.messages = 0
 
     def write_datagram(self, datagram: bytes, t_us: int | None = None) -> None:
         """Log every frame of a datagram with one timestamp (now, unless given)."""
         ts = _TS.pack(t_us if t_us is not None else time.time_ns() // 1000)
         for fr in split_frames(datagram):
-            self._buf.append(ts)
-            self._buf.append(fr)
+            self._file.write(ts + fr)
             self.messages += 1
-        if len(self._buf) > 512 and time.monotonic() - self._last >= self._flush_every_s:
-            self.flush()
 
     def flush(self) -> None:
-        if self._buf:
-            self._f.write(b"".join(self._buf))
-            self._buf.clear()
-        self._f.flush()
-        self._last = time.monotonic()
+        self._file.flush()
 
     def close(self) -> None:
-        if not self._f.closed:
-            self.flush()
-            self._f.close()
+        self._file.close()

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -14,15 +13,9 @@ from pathlib import Path
 
 import pytest
 
+from tests.netutil import free_udp_port
+
 PY = sys.executable
-
-
-def _free_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = int(s.getsockname()[1])
-    s.close()
-    return port
 
 
 def _gcs(*args: str, timeout_s: float = 60) -> subprocess.CompletedProcess[str]:
@@ -34,7 +27,7 @@ def _gcs(*args: str, timeout_s: float = 60) -> subprocess.CompletedProcess[str]:
 def signed_sim(tmp_path: Path) -> Iterator[tuple[str, Path, Path]]:
     key = tmp_path / "key.txt"
     key.write_text("correct horse battery staple\n")
-    port = _free_port()
+    port = free_udp_port()
     out = tmp_path / "run"
     proc = subprocess.Popen(
         [PY, "-m", "gcs_tools", "sim", "--quiet", "--speed", "4", "--sea-state", "1",

@@ -24,16 +24,9 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.reference import PaperScenario
 from gcs_tools.flight import FlightSpec, fly
 from gcs_tools.sim import merged_series
+from tests.netutil import free_udp_port
 
 PY = sys.executable
-
-
-def _free_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = int(s.getsockname()[1])
-    s.close()
-    return port
 
 
 def _sim(out: Path, *extra: str, timeout_s: float = 180.0) -> subprocess.CompletedProcess[str]:
@@ -145,7 +138,7 @@ def _junk_datagrams(rng: random.Random) -> list[bytes]:
 
 def test_garbage_on_both_ports_is_dropped_and_counted(clean_run: Path, tmp_path: Path) -> None:
     """Junk sent to the plant's and the autopilot's ports mid-flight changes nothing."""
-    plant_port, ap_port = _free_port(), _free_port()
+    plant_port, ap_port = free_udp_port(), free_udp_port()
     proc = subprocess.Popen(
         [PY, "-m", "gcs_tools", "sim", "--quiet", "--out", str(tmp_path), "--duration", "120",
          "--seed", "3", "--plant-port", str(plant_port), "--autopilot-port", str(ap_port)],
