@@ -114,24 +114,31 @@ def with_rerun(run: Callable[[argparse.Namespace], int]) -> Callable[[argparse.N
             starter.join()
             live = box.get("live")
             if live is not None:
-                live.finish()
+                try:
+                    live.finish()
+                except BaseException:
+                    live.stop_server()
+                    raise
             finish_s = time.perf_counter() - t_end
-        if live is None or live.error is not None:
-            err = box.get("error") or (live.error if live is not None else None)
-            print(f"gcs sim: rerun logging failed: {err!r}; rebuild the recording with "
-                  f"`gcs review {out}`", file=sys.stderr)
-            return code
-        where = f" and {live.url}" if sink.kind != "file" else ""
-        print(f"  rerun: {live.logger.rows if live.logger else 0} frames in {live.batches} "
-              f"batches to {live.rrd}{where}, {finish_s:.2f} s after the flight (look: "
-              f"gcs review {live.rrd} --serve)")
-        if sink.kind == "serve":
-            from gcs_tools import review
+        try:
+            if live is None or live.error is not None:
+                err = box.get("error") or (live.error if live is not None else None)
+                print(f"gcs sim: rerun logging failed: {err!r}; rebuild the recording with "
+                      f"`gcs review {out}`", file=sys.stderr)
+                return code
+            where = f" and {live.url}" if sink.kind != "file" else ""
+            print(f"  rerun: {live.logger.rows if live.logger else 0} frames in "
+                  f"{live.batches} batches to {live.rrd}{where}, {finish_s:.2f} s after the "
+                  f"flight (look: gcs review {live.rrd} --serve)")
+            if sink.kind == "serve":
+                from gcs_tools import review
 
-            review.hold(args.rerun_hold, f"serving the flight on "
-                                         f"http://127.0.0.1:{sink.web_port}")
-            live.stop_server()
-        return code
+                review.hold(args.rerun_hold, f"serving the flight on "
+                                             f"http://127.0.0.1:{sink.web_port}")
+            return code
+        finally:
+            if live is not None:
+                live.stop_server()
 
     return run_with_rerun
 

@@ -870,8 +870,12 @@ def start_server(web_port: int, grpc_port: int, files: Sequence[Path] = ()) -> s
     try:
         _wait_port(proc, grpc_port if not files else web_port)
     except RuntimeError as e:
+        stop_server(proc)
         log.seek(0)
         raise RuntimeError(f"{e}: {log.read().decode(errors='replace').strip()[-400:]}") from e
+    except BaseException:  # Ctrl-C while it starts: no server left behind
+        stop_server(proc)
+        raise
     return proc
 
 
@@ -904,9 +908,9 @@ def stop_server(proc: subprocess.Popen[bytes]) -> None:
 def hold(seconds: float | None, what: str) -> None:
     if seconds is not None and seconds <= 0.0:
         return
-    print(f"gcs: {what}; " + ("press Ctrl-C to stop" if seconds is None
-                              else f"for {seconds:g} s"), file=sys.stderr, flush=True)
     try:
+        print(f"gcs: {what}; " + ("press Ctrl-C to stop" if seconds is None
+                                  else f"for {seconds:g} s"), file=sys.stderr, flush=True)
         t_end = math.inf if seconds is None else time.monotonic() + seconds
         while time.monotonic() < t_end:
             time.sleep(0.2)
@@ -1163,7 +1167,10 @@ def reproduce_rrd(runs: Sequence[tuple[dict[str, Any], Series]], rrd: Path) -> l
 def serve_rrd(rrd: Path, web_port: int = 9090, grpc_port: int = 9876,
               hold_s: float | None = None) -> int:
     """Serve an .rrd with the web viewer on 127.0.0.1 until Ctrl-C (or ``hold_s``)."""
-    server = start_server(web_port, grpc_port, [rrd])
+    try:
+        server = start_server(web_port, grpc_port, [rrd])
+    except KeyboardInterrupt:
+        return 0
     try:
         hold(hold_s, f"serving {rrd}: open http://127.0.0.1:{web_port}/?url=rerun%2Bhttp%3A%2F%2F"
                      f"127.0.0.1%3A{grpc_port}%2Fproxy")

@@ -562,14 +562,31 @@ def test_review_serve_serves_the_file_on_localhost(flight_rrd: Path) -> None:
                              "--web-port", str(web), "--grpc-port", str(grpc), "--hold", "30"],
                             env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 20.0
-        while time.monotonic() < deadline and not review._listening(web):
-            time.sleep(0.1)
+        assert proc.stderr is not None
+        line = proc.stderr.readline()  # printed once it serves
+        assert f"open http://127.0.0.1:{web}/?url=" in line, line
         with urllib.request.urlopen(f"http://127.0.0.1:{web}/", timeout=5) as r:
             assert b"rerun" in r.read().lower()
     finally:
         proc.send_signal(signal.SIGINT)  # Ctrl-C: stop serving
         _, err = proc.communicate(timeout=20)
     assert proc.returncode == 0, err
-    assert f"open http://127.0.0.1:{web}/?url=" in err
     assert not review._listening(web) and not review._listening(grpc)
+
+
+def test_ctrl_c_while_the_server_starts_leaves_no_server(flight_rrd: Path) -> None:
+    web, grpc = _free_tcp_port(), _free_tcp_port()
+    proc = subprocess.Popen([PY, "-m", "gcs_tools", "review", str(flight_rrd), "--serve",
+                             "--web-port", str(web), "--grpc-port", str(grpc)], env=ENV,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    kids: list[int] = []
+    deadline = time.monotonic() + 20.0
+    while time.monotonic() < deadline and not kids:
+        kids = _children(proc.pid)
+        time.sleep(0.005)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=20)
+    assert kids, "the server never started"
+    for k in kids:
+        assert not Path(f"/proc/{k}").exists() or \
+            Path(f"/proc/{k}/stat").read_text().split()[2] == "Z", f"server {k} left behind"
