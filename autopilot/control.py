@@ -148,15 +148,21 @@ class Controller:
 
     def update(self, s: SensorLike, ref: RefPoint, dt_s: float) -> tuple[Command, Debug]:
         """One control step: command for the next ``dt_s`` seconds and the debug record."""
-        if self._params_version != self.params.version:
+        if self._params_version != self.params.version:  # a parameter changed: re-read all
             self._p = dict(self.params)
             self._kind = self.params.controller
+            self._trim()
             self._params_version = self.params.version
         p = self._p
         m = self.model
         kind = self._kind
-        theta_d, thrust_trim = self._trim()
-        h, hdot, radar_ok = self._radar(s)
+        theta_d, thrust_trim = self._theta_d, self._thrust_trim
+        h, hdot = s.h_m, s.hdot_m_s
+        if math.isfinite(h) and math.isfinite(hdot):
+            self._last_radar = (s.t_s, h, hdot)
+            radar_ok = True
+        else:
+            h, hdot, radar_ok = self._radar(s)
 
         # ---- height channel -------------------------------------------------------------
         f_h, g_h = height_channel(m, s.v_m_s, s.gamma_rad, s.theta_rad)

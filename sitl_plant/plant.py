@@ -151,8 +151,8 @@ class Plant:
         if self.config.encounter == "fixed":
             base = (self.frame // _FIXED_CHUNK) * _FIXED_CHUNK
             if base != self._fixed_base or self._fixed is None:
-                t = (base + np.arange(_FIXED_CHUNK, dtype=np.float64)) * self.config.frame_dt_s
-                eta, eta_dot, eta_ddot = self.waves.fixed_series(t)
+                dt = self.config.frame_dt_s
+                eta, eta_dot, eta_ddot = self.waves.fixed_block(base * dt, dt, _FIXED_CHUNK)
                 self._fixed = list(zip(eta.tolist(), eta_dot.tolist(), eta_ddot.tolist(),
                                        strict=True))  # Python floats: cheap to index
                 self._fixed_base = base
@@ -168,10 +168,10 @@ class Plant:
         """Sensor readings at the current frame."""
         s = self.state
         eta, eta_dot, _ = self._wave_now
-        radar = radar_reading(self.config.altimeter, s.h_cal_m, s.v_m_s * math.sin(s.gamma_rad),
-                              eta, eta_dot, self._sensor_rng)
-        return Measurement(self.t_s, radar.h_m, radar.hdot_m_s, s.x_m, s.h_cal_m, s.v_m_s,
-                           s.gamma_rad, s.theta_rad, s.q_rad_s)
+        h, hdot = radar_reading(self.config.altimeter, s.h_cal_m,
+                                s.v_m_s * math.sin(s.gamma_rad), eta, eta_dot, self._sensor_rng)
+        return Measurement(self.frame * self.config.frame_dt_s, h, hdot, s.x_m, s.h_cal_m,
+                           s.v_m_s, s.gamma_rad, s.theta_rad, s.q_rad_s)
 
     def truth(self) -> Truth:
         """Ground truth at the current frame (d = -eta_ddot, Eq. 9)."""

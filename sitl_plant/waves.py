@@ -177,6 +177,24 @@ class WaveField:
         a, w = self.amplitude_m, self.omega_rad_s
         return c @ a, -(s @ (a * w)), -(c @ (a * w * w))
 
+    def fixed_block(self, t0_s: float, dt_s: float, n: int
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(eta, eta_dot, eta_ddot) at x = 0 for times t0 + j dt, j = 0..n-1 (m, m/s, m/s^2).
+
+        Same values as :meth:`fixed_series` (to ~1e-12 m) at a fraction of the cost: with
+        phasors E[j, i] = exp(i w_i j dt) (built once per (dt, n)) and p_i = a_i
+        exp(i (w_i t0 + phi_i)), eta = Re(E p), eta_dot = Re(E (i w p)),
+        eta_ddot = Re(E (-w^2 p)): one complex matrix product instead of n x N cos and sin.
+        """
+        key = (dt_s, n)
+        cache = self.__dict__.setdefault("_block_cache", {})
+        if key not in cache:
+            cache[key] = np.exp(1j * np.outer(np.arange(n) * dt_s, self.omega_rad_s))
+        w = self.omega_rad_s
+        p = self.amplitude_m * np.exp(1j * (w * t0_s + self.phase_rad))
+        out = (cache[key] @ np.stack([p, 1j * w * p, -(w * w) * p], axis=1)).real
+        return out[:, 0].copy(), out[:, 1].copy(), out[:, 2].copy()
+
     def encounter_omega_rad_s(self, speed_m_s: float) -> NDArray[np.float64]:
         """Apparent (encounter) frequency of each component at forward speed (rad/s)."""
         return self.omega_rad_s + self.kappa * self.wavenumber_rad_m * speed_m_s

@@ -350,3 +350,16 @@ def test_encounter_shifts_zero_crossing_rate_as_deep_water_theory_says() -> None
     assert predicted["head"] / predicted["fixed"] > 1.4
     assert predicted["following"] / predicted["fixed"] < 0.7
     assert rates["head"] > 1.3 * rates["fixed"] > 1.3 * rates["following"]
+
+
+def test_fixed_block_equals_fixed_series_over_a_long_flight() -> None:
+    """The phasor block the plant uses gives the direct sum's values (to 1e-10) up to 20 min."""
+    from sitl_plant.waves import sea_state, synthesize
+
+    for level in (4, 7):
+        w = synthesize(sea_state(level, "realistic"), np.random.default_rng(level))
+        for t0 in (0.0, 10.24, 708.0, 1200.0):
+            block = w.fixed_block(t0, 0.01, 1024)
+            direct = w.fixed_series(t0 + np.arange(1024) * 0.01)
+            for a, b in zip(block, direct, strict=True):
+                assert np.max(np.abs(a - b)) < 1e-10
