@@ -26,6 +26,7 @@ import contextlib
 import hashlib
 import json
 import math
+import multiprocessing
 import os
 import shlex
 import socket
@@ -40,7 +41,6 @@ from typing import Any, TextIO, cast
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import binom
 
 from autopilot.params import CONTROLLERS
 from autopilot.reference import PaperScenario
@@ -304,6 +304,8 @@ def median_ci_ranks(n: int, level: float = CI_LEVEL) -> tuple[int, int] | None:
     largest rank with coverage >= ``level``, k = n - 1 - j. None if n is too small (n < 6 for
     95 %).
     """
+    from scipy.stats import binom  # here: workers need not import scipy.stats
+
     if n < 1:
         return None
     alpha = 1.0 - level
@@ -318,6 +320,8 @@ def median_ci_ranks(n: int, level: float = CI_LEVEL) -> tuple[int, int] | None:
 
 def median_ci_coverage(n: int, ranks: tuple[int, int]) -> float:
     """Exact coverage of [x_(j), x_(n-1-j)] for the median of a continuous distribution."""
+    from scipy.stats import binom
+
     return float(1.0 - 2.0 * binom.cdf(ranks[0], n, 0.5))
 
 
@@ -666,10 +670,42 @@ class FlightStore:
 ExecutorFactory = Callable[[], contextlib.AbstractContextManager[Executor]]
 
 
+SINGLE_THREAD_ENV: Mapping[str, str] = {
+    "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+    "VECLIB_MAXIMUM_THREADS": "1", "NUMEXPR_NUM_THREADS": "1"}
+"""Native thread pools of a worker: one thread, as Dask's nanny sets for its workers.
+
+With one worker process per core, a multi-threaded BLAS in each (the waves' block matrix
+product) oversubscribes the cores; its spinning threads doubled the CPU time per flight.
+"""
+
+
+@contextlib.contextmanager
+def _environment(values: Mapping[str, str]) -> Iterator[None]:
+    """Set environment variables for the duration (restored after)."""
+    saved = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 @contextlib.contextmanager
 def local_pool(jobs: int | None = None) -> Iterator[Executor]:
-    """A ProcessPoolExecutor on ``jobs`` processes (all cores by default)."""
-    with ProcessPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as pool:
+    """A ProcessPoolExecutor on ``jobs`` processes (all cores by default).
+
+    Workers are spawned (fresh interpreters, not forks of this one) with
+    :data:`SINGLE_THREAD_ENV`, so that their BLAS loads with one thread; a forked worker
+    would keep this process's thread pool.
+    """
+    ctx = multiprocessing.get_context("spawn")
+    with (_environment(SINGLE_THREAD_ENV),
+          ProcessPoolExecutor(max_workers=jobs or os.cpu_count() or 1, mp_context=ctx) as pool):
         yield pool
 
 
