@@ -8,6 +8,11 @@ Prints a table and writes JSON with keys ``rtf`` (median over flights) and
 
 from __future__ import annotations
 
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # as the gcs / sitl-plant entry points do
+
 import argparse
 import json
 import statistics

@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+import os
+
+# One compute thread per process: parallelism here is by processes (plant, autopilot, pool
+# workers). A BLAS thread pool spinning beside the lockstep loop only steals its core.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 import argparse
 import sys
 from pathlib import Path
