@@ -23,7 +23,7 @@ from typing import NamedTuple, Protocol
 
 from autopilot.params import ParamSet
 from autopilot.reference import RefPoint
-from seaskim.airframe import AirframeParams, height_channel, pitch_channel, trim_level
+from seaskim.airframe import AirframeParams, channels, trim_level
 
 
 class Sensors(NamedTuple):
@@ -118,6 +118,7 @@ class Controller:
         self._params_version = -1
         self._p: dict[str, float] = {}
         self._kind = ""
+        self._sin_min = self._de_max = 0.0
         self._trim()  # solve it now (scipy import and all), not in the first control step
         self.reset()
 
@@ -151,6 +152,8 @@ class Controller:
         if self._params_version != self.params.version:  # a parameter changed: re-read all
             self._p = dict(self.params)
             self._kind = self.params.controller
+            self._sin_min = math.sin(math.radians(self._p["PITCH_MIN_SIN"]))
+            self._de_max = math.radians(self._p["ELEV_MAX"])
             self._trim()
             self._params_version = self.params.version
         p = self._p
@@ -165,8 +168,8 @@ class Controller:
             h, hdot, radar_ok = self._radar(s)
 
         # ---- height channel -------------------------------------------------------------
-        f_h, g_h = height_channel(m, s.v_m_s, s.gamma_rad, s.theta_rad)
-        sin_min = math.sin(math.radians(p["PITCH_MIN_SIN"]))
+        f_h, g_h, f_th, g_th = channels(m, s.v_m_s, s.gamma_rad, s.theta_rad, s.q_rad_s)
+        sin_min = self._sin_min
         singular = abs(g_h) * m.mass_kg < sin_min
         if singular:
             g_h = math.copysign(sin_min / m.mass_kg, g_h if g_h != 0.0 else 1.0)
@@ -225,11 +228,10 @@ class Controller:
         e_th = theta_d - s.theta_rad
         e_2d = s.q_rad_s - a2 * e_th
         try:
-            f_th, g_th = pitch_channel(m, s.v_m_s, s.gamma_rad, s.theta_rad, s.q_rad_s)
             elevator = backstepping_u(f_th, g_th, e_th, e_2d, 0.0, 0.0, a2, a4)
         except ZeroDivisionError:  # V = 0 (or qbar underflow): the model has no pitch authority
             elevator = math.nan
-        de_max = math.radians(p["ELEV_MAX"])
+        de_max = self._de_max
         elevator_cmd = _sat(elevator, -de_max, de_max) if math.isfinite(elevator) else 0.0
 
         lyap = 0.5 * (e_h * e_h + e_2u * e_2u)

@@ -128,18 +128,21 @@ def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
     outcome = "completed"
     sensor_wire, decode_sensors = wire.sensor_wire, wire.decode_sensors
     actuator_wire, decode_actuators = wire.actuator_wire, wire.decode_actuators
+    measure, truth, set_actuators, advance = (plant.measure, plant.truth, plant.set_actuators,
+                                              plant.advance)
+    ref_at, update = ref.at, ctrl.update
     for k in range(n_frames + 1):
-        m = plant.measure()
+        m = measure()
         w = sensor_wire(k * frame_us, m.radar_h_m, m.radar_hdot_m_s, m.x_m, m.h_cal_m, m.v_m_s,
                         m.gamma_rad, m.theta_rad, m.q_rad_s)
         s = decode_sensors(w)
-        r = ref.at(s.t_s)
-        cmd, dbg = ctrl.update(s, r, dt)
+        r = ref_at(s.t_s)
+        cmd, dbg = update(s, r, dt)
         thrust, elevator = decode_actuators(actuator_wire(w.time_usec, cmd.thrust_n,
                                                           cmd.elevator_rad))
-        applied_t, applied_e = plant.set_actuators(thrust, elevator)
+        applied_t, applied_e = set_actuators(thrust, elevator)
         if k % record_every == 0:
-            tr = plant.truth()
+            tr = truth()
             st = plant.state
             d_tilde = tr.d_m_s2 - dbg.d_hat_m_s2
             append((tr.t_s, tr.h_m, r.h_m, tr.h_cal_m, tr.eta_m, tr.d_m_s2, dbg.d_hat_m_s2,
@@ -149,11 +152,12 @@ def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
         if plant.impacted:
             outcome = "impact"
             break
-        if not (math.isfinite(plant.state.v_m_s) and 1.0 < plant.state.v_m_s < 500.0):
+        v = plant.state.v_m_s
+        if not 1.0 < v < 500.0:  # also catches NaN
             outcome = "diverged"
             break
         if k < n_frames:
-            plant.advance()
+            advance()
     arr = np.array(rows, dtype=float).reshape(-1, len(SIGNALS))
     series = {name: arr[:, i].copy() for i, name in enumerate(SIGNALS)}
     return FlightResult(spec, series, outcome, time.perf_counter() - t_wall, k + 1)

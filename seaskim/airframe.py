@@ -4,7 +4,8 @@ The plant integrates :func:`state_derivative`; the autopilot's model-based laws 
 :func:`height_channel` and :func:`pitch_channel`. Both take the same :class:`AirframeParams`
 (paper Table 2), so an equation exists exactly once (spec sections 1 and 3).
 
-Pure maths on floats: no I/O, no numpy (numpy is slow on 6-element vectors).
+Pure maths on floats: no I/O, no numpy (numpy is slow on 6-element vectors). The equations
+of motion themselves are in seaskim/_kernels.py, compiled with numba (the plant's hot path).
 """
 
 from __future__ import annotations
@@ -15,12 +16,13 @@ from dataclasses import dataclass, fields
 from functools import cached_property
 from typing import NamedTuple
 
+from seaskim import _kernels
+
 G_M_S2 = 9.81
 """Gravity (paper Table 3)."""
 
 
-_Derivative = Callable[[float, float, float, float, float, float],
-                       tuple[float, float, float, float, float, float]]
+_Channels = Callable[[float, float, float, float], tuple[float, float, float, float]]
 
 
 class _Coeffs(NamedTuple):
@@ -70,8 +72,16 @@ class AirframeParams:
 
 
     @cached_property
-    def _derivative(self) -> _Derivative:
-        return _make_derivative(self)
+    def _kernel_constants(self) -> tuple[float, ...]:
+        """The constants tuple of seaskim._kernels (its docstring gives the order)."""
+        c = self._coeffs
+        return (c.half_rho_s, c.half_rho_sc_over_j, c.inv_m, G_M_S2, self.cl0, self.cl_alpha,
+                self.cd0, self.cd_alpha, self.cm0, self.cm_alpha, 0.5 * self.cm_q * self.chord_m,
+                self.cm_de)
+
+    @cached_property
+    def _channels(self) -> _Channels:
+        return _make_channels(self)
 
     @cached_property
     def _coeffs(self) -> _Coeffs:
@@ -121,38 +131,8 @@ def state_derivative(p: AirframeParams, s: State | tuple[float, ...], thrust_n: 
 
     Thrust and elevator are applied as given: limits are the caller's job (the plant).
     """
-    return p._derivative(s[2], s[3], s[4], s[5], thrust_n, elevator_rad)
-
-
-def _make_derivative(p: AirframeParams) -> _Derivative:
-    """The equations of spec section 1 with every constant of ``p`` bound once.
-
-    xdot = V cos(gamma), h_caldot = V sin(gamma),
-    Vdot = (T cos(alpha) - D)/m - g sin(gamma),
-    gammadot = (T sin(alpha) + L)/(m V) - g cos(gamma)/V,  thetadot = q,
-    qdot = qbar S c (Cm0 + Cma alpha + Cmq c q/(2V) + Cmde de)/Jy,
-    L = qbar S (CL0 + CLa alpha), D = qbar S (CD0 + CDa alpha), alpha = theta - gamma.
-    (A closure over locals: this is the hot path, ~40 % faster than attribute lookups.)
-    """
-    c = p._coeffs
-    half_rho_s, k_q, inv_m, g = c.half_rho_s, c.half_rho_sc_over_j, c.inv_m, G_M_S2
-    cl0, cla, cd0, cda = p.cl0, p.cl_alpha, p.cd0, p.cd_alpha
-    cm0, cma, cmq_c_2, cmde = p.cm0, p.cm_alpha, 0.5 * p.cm_q * p.chord_m, p.cm_de
-    sin, cos = math.sin, math.cos
-
-    def derivative(v: float, gamma: float, theta: float, q: float, thrust_n: float,
-                   elevator_rad: float) -> tuple[float, float, float, float, float, float]:
-        alpha = theta - gamma
-        v2 = v * v
-        qs = half_rho_s * v2
-        sg, cg = sin(gamma), cos(gamma)
-        return (v * cg, v * sg,
-                (thrust_n * cos(alpha) - qs * (cd0 + cda * alpha)) * inv_m - g * sg,
-                ((thrust_n * sin(alpha) + qs * (cl0 + cla * alpha)) * inv_m - g * cg) / v,
-                q,
-                k_q * v2 * (cm0 + cma * alpha + cmq_c_2 * q / v + cmde * elevator_rad))
-
-    return derivative
+    return _kernels.derivative(float(s[2]), float(s[3]), float(s[4]), float(s[5]),
+                               float(thrust_n), float(elevator_rad), p._kernel_constants)
 
 
 class Channel(NamedTuple):
@@ -168,16 +148,45 @@ def height_channel(p: AirframeParams, v_m_s: float, gamma_rad: float, theta_rad:
     hddot = f_h + g_hT T + d with f_h = (L cos gamma - D sin gamma)/m - g (m/s^2) and
     g_hT = sin(theta)/m (m/s^2 per N).
     """
-    lift, drag = lift_drag_n(p, v_m_s, theta_rad - gamma_rad)
-    f_h = (lift * math.cos(gamma_rad) - drag * math.sin(gamma_rad)) / p.mass_kg - G_M_S2
-    return Channel(f_h, math.sin(theta_rad) / p.mass_kg)
+    f_h, g_h, _, _ = p._channels(v_m_s, gamma_rad, theta_rad, 0.0)
+    return Channel(f_h, g_h)
 
 
 def pitch_channel(p: AirframeParams, v_m_s: float, gamma_rad: float, theta_rad: float,
                   q_rad_s: float) -> Channel:
     """Pitch channel, spec section 3: thetaddot = f_th + g_the delta_e (rad/s^2, per rad)."""
-    k = _coeffs(p).half_rho_sc_over_j * v_m_s * v_m_s
-    return Channel(k * _cm_free(p, v_m_s, theta_rad - gamma_rad, q_rad_s), k * p.cm_de)
+    _, _, f_th, g_th = p._channels(v_m_s, gamma_rad, theta_rad, q_rad_s)
+    return Channel(f_th, g_th)
+
+
+def channels(p: AirframeParams, v_m_s: float, gamma_rad: float, theta_rad: float,
+             q_rad_s: float) -> tuple[float, float, float, float]:
+    """(f_h, g_hT, f_th, g_the): both channels of spec section 3 at once (see
+    :func:`height_channel`, :func:`pitch_channel`)."""
+    return p._channels(v_m_s, gamma_rad, theta_rad, q_rad_s)
+
+
+def _make_channels(p: AirframeParams) -> _Channels:
+    """(f_h, g_hT, f_th, g_the) of :func:`height_channel` and :func:`pitch_channel` in one
+    call, constants bound once (the controller needs all four every step)."""
+    c = p._coeffs
+    half_rho_s, k_q, inv_m, g = c.half_rho_s, c.half_rho_sc_over_j, c.inv_m, G_M_S2
+    cl0, cla, cd0, cda = p.cl0, p.cl_alpha, p.cd0, p.cd_alpha
+    cm0, cma, cmq_c_2, cmde = p.cm0, p.cm_alpha, 0.5 * p.cm_q * p.chord_m, p.cm_de
+    sin, cos = math.sin, math.cos
+
+    def channels(v: float, gamma: float, theta: float, q: float
+                 ) -> tuple[float, float, float, float]:
+        alpha = theta - gamma
+        v2 = v * v
+        qs = half_rho_s * v2
+        f_h = (qs * (cl0 + cla * alpha) * cos(gamma)
+               - qs * (cd0 + cda * alpha) * sin(gamma)) * inv_m - g
+        k = k_q * v2
+        damping = cmq_c_2 * q / v if v != 0.0 else 0.0  # (k = 0 at V = 0 anyway)
+        return f_h, sin(theta) * inv_m, k * (cm0 + cma * alpha + damping), k * cmde
+
+    return channels
 
 
 @dataclass(frozen=True)
@@ -234,20 +243,7 @@ def trim_level(p: AirframeParams, v_m_s: float) -> Trim:
 
 def rk4_step(p: AirframeParams, s: State, thrust_n: float, elevator_rad: float,
              dt_s: float) -> State:
-    """One classical Runge-Kutta 4 step with the inputs held over ``dt_s``.
-
-    The derivative does not depend on x and h_cal, so stages pass only (V, gamma, theta, q).
-    """
-    f = p._derivative
-    T, de = thrust_n, elevator_rad
-    x0, x1, x2, x3, x4, x5 = s
-    h = 0.5 * dt_s
-    a0, a1, a2, a3, a4, a5 = f(x2, x3, x4, x5, T, de)
-    b0, b1, b2, b3, b4, b5 = f(x2 + h * a2, x3 + h * a3, x4 + h * a4, x5 + h * a5, T, de)
-    c0, c1, c2, c3, c4, c5 = f(x2 + h * b2, x3 + h * b3, x4 + h * b4, x5 + h * b5, T, de)
-    d0, d1, d2, d3, d4, d5 = f(x2 + dt_s * c2, x3 + dt_s * c3, x4 + dt_s * c4,
-                               x5 + dt_s * c5, T, de)
-    k = dt_s / 6.0
-    return State(x0 + k * (a0 + 2.0 * (b0 + c0) + d0), x1 + k * (a1 + 2.0 * (b1 + c1) + d1),
-                 x2 + k * (a2 + 2.0 * (b2 + c2) + d2), x3 + k * (a3 + 2.0 * (b3 + c3) + d3),
-                 x4 + k * (a4 + 2.0 * (b4 + c4) + d4), x5 + k * (a5 + 2.0 * (b5 + c5) + d5))
+    """One classical Runge-Kutta 4 step with the inputs held over ``dt_s`` (numba kernel)."""
+    x0, x1, x2, x3, x4, x5 = s  # floats (ints would compile a second specialisation)
+    return State._make(_kernels.rk4(x0, x1, x2, x3, x4, x5, thrust_n, elevator_rad, dt_s,
+                                    p._kernel_constants))

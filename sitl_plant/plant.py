@@ -104,6 +104,9 @@ class Plant:
                                            config.n_wave_components, config.encounter)
         self._sensor_rng = np.random.default_rng(seeds[1])
         self.trim: Trim = trim_level(config.airframe, config.cruise_speed_m_s)
+        self._ideal_radar = config.altimeter.ideal
+        self._substep_range = range(config.substeps)
+        self._substep_dt_s = config.frame_dt_s / config.substeps
         self.reset()
 
     def reset(self) -> None:
@@ -138,11 +141,11 @@ class Plant:
 
     def advance(self) -> None:
         """Integrate one frame (``substeps`` RK4 steps) and move to the next frame."""
-        c = self.config
-        dt = c.frame_dt_s / c.substeps
         s = self.state
-        for _ in range(c.substeps):
-            s = rk4_step(c.airframe, s, self.thrust_n, self.elevator_rad, dt)
+        airframe, thrust, elevator, dt = (self.config.airframe, self.thrust_n,
+                                          self.elevator_rad, self._substep_dt_s)
+        for _ in self._substep_range:
+            s = rk4_step(airframe, s, thrust, elevator, dt)
         self.state = s
         self.frame += 1
         self._wave_now = self._wave_at_frame()
@@ -168,8 +171,14 @@ class Plant:
         """Sensor readings at the current frame."""
         s = self.state
         eta, eta_dot, _ = self._wave_now
-        h, hdot = radar_reading(self.config.altimeter, s.h_cal_m,
-                                s.v_m_s * math.sin(s.gamma_rad), eta, eta_dot, self._sensor_rng)
+        if self._ideal_radar:  # Eq. 8 directly: the common case, on the hot path
+            h, hdot = s.h_cal_m - eta, s.v_m_s * math.sin(s.gamma_rad) - eta_dot
+            if h > self.config.altimeter.max_range_m:
+                h = hdot = math.nan
+        else:
+            h, hdot = radar_reading(self.config.altimeter, s.h_cal_m,
+                                    s.v_m_s * math.sin(s.gamma_rad), eta, eta_dot,
+                                    self._sensor_rng)
         return Measurement(self.frame * self.config.frame_dt_s, h, hdot, s.x_m, s.h_cal_m,
                            s.v_m_s, s.gamma_rad, s.theta_rad, s.q_rad_s)
 
