@@ -55,6 +55,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gcs-port-fallback", action="store_true",
                    help="if the --gcs-bind port is taken, bind a free one (printed in READY)")
     p.add_argument("--no-gcs", action="store_true", help="no GCS link at all")
+    p.add_argument("--spin", type=float, default=0.05, metavar="S",
+                   help="poll the plant link (busy-wait) while its last datagram is younger "
+                        "than S seconds: lockstep runs ~2x faster; 0 = always sleep in select "
+                        "(default 0.05)")
     p.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
                    help="MAVLink 2 signing on the GCS link: 64 hex digits or a passphrase "
                         "(sha256, as MAVProxy's 'signing setup'); unsigned, wrongly signed "
@@ -113,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     targets = tuple(args.gcs_target) if args.gcs_target is not None else (("127.0.0.1", 14550),)
     opts = ProcessOptions(plant_bind=args.bind, sysid=args.sysid,
                           gcs_bind=None if args.no_gcs else args.gcs_bind,
-                          gcs_port_fallback=args.gcs_port_fallback,
+                          gcs_port_fallback=args.gcs_port_fallback, spin_s=args.spin,
                           gcs_targets=() if args.no_gcs else targets, signing_key=key,
                           plant_timeout_s=args.plant_timeout,
                           exit_on_link_loss=args.exit_on_link_loss, out_dir=args.out)

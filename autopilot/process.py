@@ -26,6 +26,7 @@ class ProcessOptions:
     plant_bind: tuple[str, int] = ("127.0.0.1", 0)
     gcs_bind: tuple[str, int] | None = ("127.0.0.1", 14555)
     gcs_port_fallback: bool = False  # bind a free port when gcs_bind's is taken
+    spin_s: float = 0.0  # poll the plant link while its last datagram is this recent
     gcs_targets: tuple[tuple[str, int], ...] = (("127.0.0.1", 14550),)
     signing_key: bytes | None = None
     sysid: int = 1
@@ -118,7 +119,14 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO = sys
             if now >= next_telemetry:
                 gcs_service(now)
                 next_telemetry = now + 0.02  # streams are scheduled inside at their rates
-            events = sel.select(max(0.0, min(0.1, next_telemetry - now)))
+            if opts.spin_s > 0.0 and last_plant is not None and now - last_plant < opts.spin_s:
+                # lockstep traffic: poll instead of sleeping (a wake-up costs ~35 us)
+                spin_end = min(next_telemetry, last_plant + opts.spin_s)
+                events = sel.select(0)
+                while not events and time.monotonic() < spin_end:
+                    events = sel.select(0)
+            else:
+                events = sel.select(max(0.0, min(0.1, next_telemetry - now)))
             now = time.monotonic()
             if last_plant is not None and not link_lost and \
                     now - last_plant > opts.plant_timeout_s:

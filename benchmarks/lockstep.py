@@ -3,7 +3,8 @@
     .venv/bin/python benchmarks/lockstep.py [--duration 708] [--json FILE]
 
 - ``udp_floor_us``: median round trip of a 300-byte datagram between two Python processes
-  (blocking stdlib sockets on 127.0.0.1), the cost no lockstep can beat.
+  (blocking stdlib sockets on 127.0.0.1); ``udp_floor_spin_us`` the same with both sides
+  busy-waiting on non-blocking sockets, which is how the SITL waits in lockstep.
 - ``exchange_us``: mean wall time, seen by the plant, from sending a frame's sensors to having
   the autopilot's reply (both codecs, the controller, two UDP hops).
 - ``rtf_100hz``: real-time factor of the paper flight through `gcs sim` (100 Hz physics and
@@ -25,27 +26,40 @@ import time
 from pathlib import Path
 
 
-def _echo(port_q: mp.Queue, n: int) -> None:  # type: ignore[type-arg]
+def _recv(s: socket.socket, spin: bool) -> tuple[bytes, tuple[str, int]]:
+    while True:
+        try:
+            return s.recvfrom(2048)
+        except BlockingIOError:
+            continue
+
+
+def _echo(port_q: mp.Queue, n: int, spin: bool) -> None:  # type: ignore[type-arg]
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))
+    s.setblocking(not spin)
     port_q.put(s.getsockname()[1])
     for _ in range(n):
-        data, addr = s.recvfrom(2048)
+        data, addr = _recv(s, spin)
         s.sendto(data, addr)
 
 
-def udp_floor_us(n: int = 20_000) -> float:
+def udp_floor_us(n: int = 20_000, spin: bool = False) -> float:
+    """Median round trip of a 300-byte datagram between two Python processes; ``spin``:
+    both busy-wait on non-blocking sockets (as the SITL does in lockstep) instead of
+    sleeping in recv."""
     q: mp.Queue = mp.Queue()  # type: ignore[type-arg]
-    p = mp.Process(target=_echo, args=(q, n))
+    p = mp.Process(target=_echo, args=(q, n, spin))
     p.start()
     port = q.get()
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.setblocking(not spin)
     payload = bytes(300)
     rtts = []
     for _ in range(n):
         t0 = time.perf_counter()
         s.sendto(payload, ("127.0.0.1", port))
-        s.recv(2048)
+        _recv(s, spin)
         rtts.append(time.perf_counter() - t0)
     p.join()
     return 1e6 * statistics.median(rtts)
@@ -68,21 +82,26 @@ def main() -> None:
     ap.add_argument("--json", type=Path, default=Path("benchmarks/results/lockstep.json"))
     args = ap.parse_args()
     floor = udp_floor_us()
+    spin_floor = udp_floor_us(spin=True)
     r100 = sim(args.duration, 100.0)
     r1k = sim(args.duration, 1000.0)
     floor_after = udp_floor_us()
     result = {"udp_floor_us": statistics.mean([floor, floor_after]),
+              "udp_floor_spin_us": spin_floor,
               "exchange_us": r100["exchange_us"], "rtf_100hz": r100["rtf"],
               "rtf_1khz_physics": r1k["rtf"], "exchange_over_floor": 0.0,
               "sim_wall_s_100hz": r100["wall_s"], "sim_wall_s_1khz": r1k["wall_s"],
               "retransmits_100hz": r100["retransmits"], "duration_s": args.duration,
               "udp_floor_us_before_after": [floor, floor_after]}
     result["exchange_over_floor"] = result["exchange_us"] / result["udp_floor_us"]
+    result["exchange_over_spin_floor"] = result["exchange_us"] / spin_floor
     print("| metric | value | goal |\n|---|---|---|")
     print(f"| udp_floor_us (median RTT, 2 processes) | {result['udp_floor_us']:.1f} | |")
     print(f"| exchange_us (plant send -> reply) | {result['exchange_us']:.1f} | "
           f"<= {4 * result['udp_floor_us']:.1f} |")
     print(f"| exchange / floor | {result['exchange_over_floor']:.2f} | <= 4 |")
+    print(f"| udp_floor_spin_us (both busy-wait, as the SITL) | {spin_floor:.1f} | |")
+    print(f"| exchange / spin floor | {result['exchange_over_spin_floor']:.2f} | |")
     print(f"| rtf_100hz | {result['rtf_100hz']:.0f} | >= 100 |")
     print(f"| rtf_1khz_physics | {result['rtf_1khz_physics']:.0f} | |")
     print(f"| retransmits (100 Hz run) | {result['retransmits_100hz']} | |")

@@ -63,6 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=None, metavar="X",
                    help="pace frames at X times wall clock (1.0 = real time), holding the last "
                         "actuators when a reply is late; default: lockstep, as fast as possible")
+    p.add_argument("--no-spin", action="store_true",
+                   help="in lockstep, sleep in recv while waiting for the reply instead of "
+                        "busy-waiting (slower: a wake-up costs ~35 us; saves a core)")
     p.add_argument("--retransmit-ms", type=float, default=2.0,
                    help="re-send a frame's sensors when no reply came in this long (default 2)")
     p.add_argument("--link-timeout", type=float, default=None, metavar="S",
@@ -112,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     opts = RunOptions(duration_s=args.duration, autopilot_addr=args.autopilot,
                       bind_addr=args.bind, speed=args.speed,
                       retransmit_s=args.retransmit_ms / 1000.0, link_timeout_s=args.link_timeout,
-                      sysid=args.sysid, out_dir=args.out, faults=faults)
+                      sysid=args.sysid, out_dir=args.out, faults=faults,
+                      spin=not args.no_spin)
     return run(config, opts)
 
 

@@ -43,6 +43,7 @@ class RunOptions:
     sysid: int = 1
     out_dir: Path | None = None
     faults: LinkFaults | None = None
+    spin: bool = True  # lockstep: busy-wait for the reply instead of sleeping in recv
 
 
 class _Stop(Exception):
@@ -94,6 +95,9 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
 
     k = 0
     current_timeout = -1.0
+    spin = opts.spin and not opts.speed  # busy-wait for replies only in lockstep
+    if spin:
+        sock.setblocking(False)
     try:
         for k in range(n_frames + 1):
             m = plant.measure()
@@ -115,11 +119,13 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
                 if now - last_reply_wall > limit:
                     raise _LinkLost(now - last_reply_wall)
                 wait = max(wait, 1e-4)
-                if wait != current_timeout:  # settimeout is a syscall: only when it changes
+                if spin:
+                    pass
+                elif wait != current_timeout:  # settimeout is a syscall: only when it changes
                     sock.settimeout(wait)
                     current_timeout = wait
                 try:
-                    data = sock.recv(65535)
+                    data = _recv_spin(sock, wait) if spin else sock.recv(65535)
                 except TimeoutError:
                     if deadline is None or time.monotonic() - sent_at >= opts.retransmit_s:
                         link.stats.retransmits += 1
@@ -189,3 +195,16 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
 
 class _LinkLost(Exception):
     pass
+
+
+def _recv_spin(sock: socket.socket, timeout_s: float) -> bytes:
+    """Busy-wait on a non-blocking socket: a loopback round trip takes ~6 us this way
+    against ~75 us when the process sleeps in recv (benchmarks/lockstep.py)."""
+    end = time.monotonic() + timeout_s
+    recv = sock.recv
+    while True:
+        try:
+            return recv(65535)
+        except BlockingIOError:
+            if time.monotonic() >= end:
+                raise TimeoutError from None
