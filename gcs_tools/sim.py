@@ -186,6 +186,8 @@ def run(args: argparse.Namespace) -> int:
         "--paper-gains", str(args.sea_state), "--rate", str(args.rate), "--out", str(out),
         "--exit-on-link-loss", "--plant-timeout", str(args.link_timeout)]
     ap_argv += [a for k, v in params.items() if k != "CTRL_TYPE" for a in ("--param", f"{k}={v}")]
+    if args.speed is not None:
+        ap_argv += ["--spin", "0"]  # paced: frames are milliseconds apart, never busy-wait
     if args.gcs_port is None:  # 14555, or a free port if that one is taken (several sims)
         ap_argv += ["--gcs-bind", "127.0.0.1:14555", "--gcs-port-fallback"]
     else:
