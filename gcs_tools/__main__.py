@@ -11,6 +11,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse
 import importlib
+import signal
 import sys
 
 # Each module registers its own sub-command: register(subparsers) -> None, and sets
@@ -31,6 +32,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # Ctrl-C must stop every gcs command, even when started with SIGINT ignored (a background
+    # job of a non-interactive shell, or a parent that ignores it): Python keeps an ignored
+    # SIGINT ignored at start-up.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
