@@ -105,24 +105,10 @@ class State(NamedTuple):
         return self.theta_rad - self.gamma_rad
 
 
-def _coeffs(p: AirframeParams) -> _Coeffs:
-    return p._coeffs
-
-
-def dynamic_pressure_pa(p: AirframeParams, v_m_s: float) -> float:
-    """qbar = rho V^2 / 2 (Pa)."""
-    return 0.5 * p.air_density_kg_m3 * v_m_s * v_m_s
-
-
 def lift_drag_n(p: AirframeParams, v_m_s: float, alpha_rad: float) -> tuple[float, float]:
     """Lift and drag (N): L = qbar S (CL0 + CLa alpha), D = qbar S (CD0 + CDa alpha). Eq. 4."""
-    qs = _coeffs(p).half_rho_s * v_m_s * v_m_s
+    qs = p._coeffs.half_rho_s * v_m_s * v_m_s
     return qs * (p.cl0 + p.cl_alpha * alpha_rad), qs * (p.cd0 + p.cd_alpha * alpha_rad)
-
-
-def _cm_free(p: AirframeParams, v_m_s: float, alpha_rad: float, q_rad_s: float) -> float:
-    """Pitch-moment coefficient without the elevator: Cm0 + Cma alpha + Cmq c q / (2V)."""
-    return p.cm0 + p.cm_alpha * alpha_rad + p.cm_q * p.chord_m * q_rad_s / (2.0 * v_m_s)
 
 
 def state_derivative(p: AirframeParams, s: State | tuple[float, ...], thrust_n: float,
