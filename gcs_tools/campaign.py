@@ -11,7 +11,8 @@ Files in the output folder:
 
 - ``flights.jsonl``: the store, one JSON object per finished flight, appended and flushed as it
   finishes; a rerun skips the keys already there (``session`` says which run flew a row).
-- ``campaign.log``: one line per session start and end and per flight stored.
+- ``campaign.log``: one line per session start and end and per flight stored (for people;
+  ``flights.jsonl`` is the record: a kill -9 can cut the log's last line, never a stored row).
 - ``flights.parquet`` (pyarrow) and ``flights.csv``: the rows of this grid, in grid order.
 - ``summary.md``, ``summary.json``: per controller x condition, the median, interquartile range
   and the distribution-free 95 % confidence interval of the median (order statistics).

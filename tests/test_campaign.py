@@ -231,7 +231,11 @@ def test_resume_after_kill_flies_only_what_is_missing(tmp_path: Path,
     assert all(r["session"] == 2 for r in after[len(before):])
     log = (out / "campaign.log").read_text()
     assert f"session 2: {N_GRID - len(before)} to fly, {len(before)} already stored" in log
-    assert log.count("stored ") == N_GRID
+    # flights.jsonl is the record; the log is for people. A kill -9 can land between a row's
+    # fsync and its log line, so session 1 may have logged one row fewer than it stored.
+    logged_1 = len(re.findall(r" stored \S+ session 1 ", log))
+    assert len(before) - 1 <= logged_1 <= len(before)
+    assert len(re.findall(r" stored \S+ session 2 ", log)) == N_GRID - len(before)
     # The final set equals a clean run's.
     clean_rows = {r["key"]: _stable(r) for r in clean["rows"]}
     assert {r["key"]: _stable(r) for r in after} == clean_rows
