@@ -1,7 +1,8 @@
 # seaskim two-process SITL in containers, all from the one image the Dockerfile builds.
 #
-#   docker-compose up --build        plant + autopilot in lockstep, one `gcs sim` flight,
-#                                    rerun web viewer at http://localhost:9090
+#   docker-compose up --build        plant + autopilot in lockstep, one `gcs sim` flight
+#                                    streamed live to the rerun web viewer at
+#                                    http://localhost:9090
 #   docker-compose run --rm gcs      another `gcs sim` flight (results in the `runs` volume)
 #
 # Services reach each other by service name on the compose network; inside a container
@@ -79,8 +80,14 @@ services:
       - "${CONTROLLER:-ndoab}"
       - --out
       - /home/seaskim/runs/sim
+      - --rerun
+      - connect
+      - rerun+http://rerun:9876/proxy
     volumes:
       - runs:/home/seaskim/runs
+    # Streams the flight live to the `rerun` service's web viewer (and writes flight.rrd).
+    depends_on:
+      - rerun
     restart: "no"
 
   rerun:

@@ -190,6 +190,9 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
     }
     if out is not None:
         (out / "plant_summary.json").write_text(json.dumps(summary, indent=2))
+    print(f"sitl-plant: {outcome}: {plant.t_s:.1f} s simulated in {wall:.2f} s wall "
+          f"({summary['rtf']:.0f}x), {k + 1} frames, {link.stats.retransmits} retransmits, "
+          f"{link.stats.counters.dropped} dropped datagrams", file=log, flush=True)
     return code
 
 
