@@ -15,7 +15,7 @@ from pathlib import Path
 
 from autopilot.gcs_link import load_signing_key
 from autopilot.params import BY_NAME, CONTROLLERS, ParamError, ParamSet, for_paper
-from autopilot.process import EXIT_USAGE, ProcessOptions, run
+from autopilot.process import EXIT_USAGE, SPIN_DEFAULT_S, ProcessOptions, run
 from autopilot.reference import PaperScenario
 from autopilot.vehicle import Vehicle
 from seaskim.cli import apply_toml_defaults, parse_addr
@@ -55,11 +55,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gcs-port-fallback", action="store_true",
                    help="if the --gcs-bind port is taken, bind a free one (printed in READY)")
     p.add_argument("--no-gcs", action="store_true", help="no GCS link at all")
-    p.add_argument("--spin", type=float, default=0.002, metavar="S",
+    p.add_argument("--spin", type=float, default=SPIN_DEFAULT_S, metavar="S",
                    help="poll the plant link (busy-wait) while its last datagram is younger "
                         "than S seconds: in lockstep the next frame comes within microseconds, "
                         "and polling makes the exchange ~3x faster; 0 = always sleep in select "
-                        "(default 0.002; gcs sim passes 0 when paced)")
+                        f"(default {SPIN_DEFAULT_S:g}; gcs sim passes 0 when paced)")
     p.add_argument("--signing-key", type=Path, default=None, metavar="FILE",
                    help="MAVLink 2 signing on the GCS link: 64 hex digits or a passphrase "
                         "(sha256, as MAVProxy's 'signing setup'); unsigned, wrongly signed "

@@ -21,6 +21,12 @@ from seaskim.records import RecordWriter
 EXIT_OK, EXIT_USAGE, EXIT_LINK_LOST = 0, 2, 3
 
 
+SPIN_DEFAULT_S = 300e-6
+"""Default busy-wait window (``--spin``): in lockstep the next frame follows the reply within
+~30 us on an idle core; past this the process sleeps in select, handing the CPU to the plant
+when the cores are oversubscribed."""
+
+
 @dataclass(frozen=True)
 class ProcessOptions:
     plant_bind: tuple[str, int] = ("127.0.0.1", 0)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import secrets
+import select
 import signal
 import socket
 import sys
@@ -196,18 +197,35 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
     return code
 
 
+SPIN_BUDGET_S = 300e-6
+"""Longest busy-wait for a lockstep reply before sleeping: ~10x the idle exchange time."""
+
+
 class _LinkLost(Exception):
     pass
 
 
-def _recv_spin(sock: socket.socket, timeout_s: float) -> bytes:
-    """Busy-wait on a non-blocking socket: a loopback round trip takes ~6 us this way
-    against ~75 us when the process sleeps in recv (benchmarks/lockstep.py)."""
-    end = time.monotonic() + timeout_s
+def _recv_spin(sock: socket.socket, timeout_s: float, spin_s: float = SPIN_BUDGET_S) -> bytes:
+    """Busy-wait on a non-blocking socket for up to ``spin_s``, then sleep in select for the
+    rest of ``timeout_s``. On an idle core the reply comes within the spin (a loopback round
+    trip takes ~6 us this way against ~75 us when the process sleeps in recv:
+    benchmarks/lockstep.py); when the cores are oversubscribed, sleeping hands the CPU to the
+    autopilot, which is what the reply waits for."""
+    now = time.monotonic()
+    end = now + timeout_s
+    spin_end = now + min(spin_s, timeout_s)
     recv = sock.recv
     while True:
         try:
             return recv(65535)
         except BlockingIOError:
-            if time.monotonic() >= end:
-                raise TimeoutError from None
+            now = time.monotonic()
+            if now >= spin_end:
+                break
+    if now < end:
+        select.select((sock,), (), (), end - now)
+        try:
+            return recv(65535)
+        except BlockingIOError:
+            pass
+    raise TimeoutError
