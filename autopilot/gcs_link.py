@@ -263,7 +263,13 @@ class GcsLink:
         self._send(M.MAVLink_command_ack_message(
             msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
 
-    def _height(self, msg: Any, h_m: float, what: str) -> int:
+    def _height(self, msg: Any, h_m: float, what: str, frame: int = M.MAV_FRAME_GLOBAL) -> int:
+        if frame not in ALTITUDE_FRAMES:
+            name = M.enums["MAV_FRAME"][frame].name if frame in M.enums["MAV_FRAME"] else frame
+            self.statustext(f"{what} refused: frame {name} unsupported; altitudes are global "
+                            "(GLOBAL, GLOBAL_RELATIVE_ALT, GLOBAL_TERRAIN_ALT, ..._INT)",
+                            M.MAV_SEVERITY_WARNING)
+            return int(M.MAV_RESULT_DENIED)
         try:
             self.vehicle.command_height(h_m)
         except CommandRefused as e:
@@ -275,10 +281,12 @@ class GcsLink:
         c = msg.command
         is_int = msg.get_msgId() == M.MAVLINK_MSG_ID_COMMAND_INT
         if c == M.MAV_CMD_DO_CHANGE_ALTITUDE:
-            self._ack(msg, self._height(msg, float(msg.param1), "DO_CHANGE_ALTITUDE"))
+            self._ack(msg, self._height(msg, float(msg.param1), "DO_CHANGE_ALTITUDE",
+                                        _frame(msg.param2)))
         elif c == M.MAV_CMD_DO_REPOSITION:
             alt = float(msg.z) if is_int else float(msg.param7)
-            self._ack(msg, self._height(msg, alt, "DO_REPOSITION"))
+            frame = int(msg.frame) if is_int else M.MAV_FRAME_GLOBAL  # COMMAND_LONG: global
+            self._ack(msg, self._height(msg, alt, "DO_REPOSITION", frame))
         elif c == M.MAV_CMD_DO_SET_MODE:
             self._ack(msg, self._set_mode(int(msg.param1), int(msg.param2), int(msg.param3)))
         elif c in (M.MAV_CMD_REQUEST_MESSAGE, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES):
@@ -325,12 +333,13 @@ class GcsLink:
     def _on_position_target(self, msg: Any, now: float) -> None:
         if msg.type_mask & M.POSITION_TARGET_TYPEMASK_Z_IGNORE:
             return
-        self._height(msg, float(msg.alt), "SET_POSITION_TARGET_GLOBAL_INT")
+        self._height(msg, float(msg.alt), "SET_POSITION_TARGET_GLOBAL_INT",
+                     int(msg.coordinate_frame))
 
     def _on_mission_item(self, msg: Any, now: float) -> None:
         mission_type = getattr(msg, "mission_type", 0)
         if msg.current in (2, 3):  # guided goto (2) / change altitude (3)
-            result = self._height(msg, float(msg.z), "MISSION_ITEM")
+            result = self._height(msg, float(msg.z), "MISSION_ITEM", int(msg.frame))
             code = (M.MAV_MISSION_ACCEPTED if result == M.MAV_RESULT_ACCEPTED
                     else M.MAV_MISSION_DENIED)
         else:
@@ -461,6 +470,20 @@ class GcsLink:
             return [M.MAVLink_named_value_float_message(boot_ms, n.encode(), float(x))
                     for n, x in zip(_NVF_NAMES, values, strict=True)]
         return None
+
+
+ALTITUDE_FRAMES = frozenset((
+    M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT))
+"""Frames an altitude command may use. Home and the mean sea surface are at 0 m MSL, so in
+each the altitude is the height above the mean surface to hold (docs/protocol.md); a local or
+body frame (z down, offsets) would mean something else and is refused."""
+
+
+def _frame(param: float) -> int:
+    """A frame sent in a float parameter (DO_CHANGE_ALTITUDE param2); -1 if not a whole number."""
+    return int(param) if math.isfinite(param) and param == int(param) else -1
 
 
 def _mode_name(base_mode: int, custom_mode: int, custom_sub_mode: int) -> str | None:
