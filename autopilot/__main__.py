@@ -10,6 +10,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -100,9 +101,10 @@ def main(argv: list[str] | None = None) -> int:
         params = ParamSet(overrides)
         scenario = PaperScenario(args.initial_height, args.final_height, args.cruise_time,
                                  args.descent_time, 1e9)
-        frame_us = round(1e6 / args.rate)
-        if not args.rate > 0 or abs(frame_us * args.rate - 1e6) > 1e-6:
+        if not (math.isfinite(args.rate) and args.rate > 0) or \
+                abs(round(1e6 / args.rate) * args.rate - 1e6) > 1e-6:
             raise ValueError(f"--rate {args.rate}: the period must be whole microseconds")
+        frame_us = round(1e6 / args.rate)
     except (ParamError, ValueError) as e:
         print(f"autopilot: error: {e}", file=sys.stderr)
         return EXIT_USAGE

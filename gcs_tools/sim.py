@@ -11,18 +11,23 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from autopilot.params import BY_NAME, for_paper
+from autopilot.params import BY_NAME, ParamSet, for_paper
+from autopilot.reference import PaperScenario
 from gcs_tools.cli_review import add_rerun_options, with_rerun
 from gcs_tools.flight import flight_metrics
 from gcs_tools.options import add_sea_options
+from seaskim.linkfaults import LinkFaults
 from seaskim.records import read_records
+from sitl_plant.plant import PlantConfig
 from sitl_plant.process import TRUTH_COLUMNS
+from sitl_plant.waves import sea_state
 
 EXIT_OK, EXIT_FAILED, EXIT_LINK_LOST, EXIT_IMPACT, EXIT_PROCESS_DIED = 0, 1, 3, 4, 5
 _PLANT_OUTCOME_CODE = {0: "completed", 3: "link_lost", 4: "impact", 5: "diverged"}
@@ -68,7 +73,7 @@ def register(sub: Any) -> None:
                         "stall a process without anything being wrong)")
     p.add_argument("--quiet", action="store_true", help="print only the summary")
     add_rerun_options(p)
-    p.set_defaults(func=with_rerun(run))
+    p.set_defaults(func=_refuse_bad_args(with_rerun(run)))
 
 
 class _Child:
@@ -109,8 +114,10 @@ class _Child:
             t.join(0.05)
         t.join(0.2)
         if not result:
-            raise RuntimeError(f"{self.name} did not become ready within {timeout_s:.0f} s "
-                               f"(exit code {self.proc.poll()}): " + " | ".join(self.lines[-5:]))
+            code = self.proc.poll()
+            why = (f"did not become ready within {timeout_s:.0f} s" if code is None
+                   else f"exited with code {code} before it was ready")
+            raise RuntimeError(f"{self.name} {why}: " + " | ".join(self.lines[-5:]))
         return result[0]
 
     def stop(self, timeout_s: float = 5.0) -> int:
@@ -167,20 +174,63 @@ def merge_records(truth: dict[str, NDArray[np.float64]], dbg: dict[str, NDArray[
     }
 
 
+def checked_params(args: argparse.Namespace) -> dict[str, float]:
+    """The flight's parameters and settings checked before any process starts, with the same
+    validators the processes use; ValueError (ParamError) names the bad flag or parameter."""
+    params = for_paper(args.controller, args.sea_state)
+    for text in args.param:
+        name, sep, value = text.partition("=")
+        if not sep:
+            raise ValueError(f"--param {text!r}: expected NAME=VALUE")
+        if name not in BY_NAME:
+            raise ValueError(f"--param: unknown parameter {name!r} (see docs/parameters.md)")
+        try:
+            params[name] = float(value)
+        except ValueError:
+            raise ValueError(f"--param {name}: {value!r} is not a number") from None
+    ParamSet(params)  # ranges, as the autopilot checks them
+    try:
+        PaperScenario(duration_s=args.duration)
+    except ValueError as e:
+        raise ValueError(f"--duration {args.duration:g}: {e}") from None
+    try:
+        PlantConfig(sea=sea_state(args.sea_state, args.preset), encounter=args.encounter,
+                    seed=args.seed, sensor_rate_hz=args.rate, physics_rate_hz=args.physics_rate)
+    except ValueError as e:
+        raise ValueError(f"--rate {args.rate:g} / --physics-rate {args.physics_rate:g} / "
+                         f"--seed {args.seed}: {e}") from None
+    if abs(round(1e6 / args.rate) * args.rate - 1e6) > 1e-6:
+        raise ValueError(f"--rate {args.rate:g}: the frame period must be whole microseconds")
+    if args.speed is not None and not (math.isfinite(args.speed) and args.speed > 0):
+        raise ValueError(f"--speed must be > 0, got {args.speed:g}")
+    if args.link_timeout is not None and not args.link_timeout > 0:
+        raise ValueError(f"--link-timeout must be > 0, got {args.link_timeout:g}")
+    LinkFaults(args.link_loss, args.link_dup, args.link_reorder, args.seed)
+    return params
+
+
+def _refuse_bad_args(
+        command: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    """Exit 2 with the reason before anything starts (no process, no file) on a bad setting."""
+
+    def checked(args: argparse.Namespace) -> int:
+        try:
+            checked_params(args)
+        except ValueError as e:  # ParamError included
+            print(f"gcs sim: error: {e}", file=sys.stderr)
+            return 2
+        return command(args)
+    return checked
+
+
 def run(args: argparse.Namespace) -> int:
+    params = checked_params(args)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     for stale in ("summary.json", "plant_summary.json", "autopilot_summary.json"):
         (out / stale).unlink(missing_ok=True)
     if args.link_timeout is None:
         args.link_timeout = 0.5 if args.speed is not None else 5.0
-    params = for_paper(args.controller, args.sea_state)
-    for text in args.param:
-        name, _, value = text.partition("=")
-        if name not in BY_NAME:
-            print(f"gcs sim: error: unknown parameter {name!r}", file=sys.stderr)
-            return 2
-        params[name] = float(value)
     ap_argv = _argv("autopilot") + [
         "--bind", f"127.0.0.1:{args.autopilot_port}", "--controller", args.controller,
         "--paper-gains", str(args.sea_state), "--rate", str(args.rate), "--out", str(out),
