@@ -49,13 +49,20 @@ def _on_signal(signum: int, frame: FrameType | None) -> None:
     raise _Stop(signal.Signals(signum).name)
 
 
-def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO = sys.stderr) -> int:
+def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | None = None) -> int:
     """Serve the plant link until stopped (SIGTERM/SIGINT) or, optionally, link loss."""
+    log = sys.stderr if log is None else log  # at call time: stderr may have been replaced
     signal.signal(signal.SIGTERM, _on_signal)
     signal.signal(signal.SIGINT, _on_signal)
     endpoint = PlantLinkEndpoint(vehicle, opts.sysid, 1, frame_us)
     plant_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    plant_sock.bind(opts.plant_bind)
+    try:
+        plant_sock.bind(opts.plant_bind)
+    except OSError as e:
+        plant_sock.close()
+        print(f"autopilot: error: cannot bind the plant link to {opts.plant_bind[0]}:"
+              f"{opts.plant_bind[1]}: {e} (use --bind HOST:PORT)", file=log, flush=True)
+        return EXIT_USAGE
     gcs = GcsLink(vehicle, opts.sysid, 1, opts.signing_key)
     gcs_sock = None
     if opts.gcs_bind is not None:
@@ -76,7 +83,17 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO = sys
             plant_sock.close()
             return EXIT_USAGE
         gcs_sock.setblocking(False)
-    peers: dict[tuple[str, int], float] = {a: math.inf for a in opts.gcs_targets}
+    try:  # resolved once: a misspelt --gcs-target is a usage error, not a silent void
+        targets = [(str(socket.getaddrinfo(h, port, socket.AF_INET, socket.SOCK_DGRAM)[0][4][0]),
+                    port) for h, port in opts.gcs_targets]
+    except OSError as e:
+        print(f"autopilot: error: cannot resolve --gcs-target {opts.gcs_targets}: {e}",
+              file=log, flush=True)
+        plant_sock.close()
+        if gcs_sock is not None:
+            gcs_sock.close()
+        return EXIT_USAGE
+    peers: dict[tuple[str, int], float] = {a: math.inf for a in targets}
     plant_sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
     plant_sock.setblocking(False)
     sel = selectors.DefaultSelector()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +30,11 @@ def spec_from_args(args: argparse.Namespace) -> FlightSpec:
 
 
 def run(args: argparse.Namespace) -> int:
-    spec = spec_from_args(args)
+    try:
+        spec = spec_from_args(args)
+    except ValueError as e:
+        print(f"gcs fly: error: {e}", file=sys.stderr)
+        return 2
     result = fly(spec)
     m = result.metrics()
     print(f"flight {spec.key()}: {m['outcome']} after {m['sim_time_s']:.1f} s "

@@ -203,7 +203,11 @@ def run_review(args: argparse.Namespace) -> int:
             return 2
     else:
         rrd = args.output or path.with_suffix(".rrd")
-        data = review.tlog_to_rrd(path, rrd)
+        try:
+            data = review.tlog_to_rrd(path, rrd)
+        except ValueError as e:
+            print(f"gcs review: error: {e}", file=sys.stderr)
+            return 2
         n_alt = sum(len(c.log_us) for e, c in data.columns.items()
                     if e in review.ALTITUDE_ENTITIES or e.startswith("height/"))
         print(f"gcs review: {path} ({sum(data.counts.values())} messages, {n_alt} altitude "

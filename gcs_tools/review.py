@@ -1091,8 +1091,11 @@ def log_tlog(rec: rr.RecordingStream, data: TlogData, label: str = "") -> None:
 
 
 def tlog_to_rrd(tlog: Path, rrd: Path) -> TlogData:
-    """A MAVLink .tlog to an .rrd with the review blueprint."""
+    """A MAVLink .tlog to an .rrd with the review blueprint; ValueError (and no file) when the
+    log holds no MAVLink message."""
     data = tlog_columns(read_tlog(tlog))
+    if not data.counts:
+        raise ValueError(f"{tlog} holds no MAVLink message (not a .tlog?)")
     rec = new_recording(tlog.stem)
     rec.save(rrd)
     rec.send_recording_name(f"MAVLink log {tlog.name}")

@@ -143,6 +143,10 @@ def _connect(args: argparse.Namespace) -> _Link | None:
     except TimeoutError as e:
         print(f"gcs: {e}", file=sys.stderr)
         return None
+    except (OSError, ValueError) as e:  # a bad --connect (serial port, host) or signing key
+        print(f"gcs: error: cannot connect with --connect {args.connect!r}: {e} (expected e.g. "
+              "udpout:127.0.0.1:14555, udpin:0.0.0.0:14550, tcp:HOST:PORT)", file=sys.stderr)
+        return None
 
 
 def _alt(args: argparse.Namespace) -> int:

@@ -55,8 +55,9 @@ def _on_signal(signum: int, frame: FrameType | None) -> None:
     raise _Stop(signal.Signals(signum).name)
 
 
-def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
+def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int:
     """Fly until the duration, an impact, divergence or link loss; returns an exit code."""
+    log = sys.stderr if log is None else log  # at call time: stderr may have been replaced
     signal.signal(signal.SIGTERM, _on_signal)
     signal.signal(signal.SIGINT, _on_signal)
     plant = Plant(config)
@@ -70,7 +71,22 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
     faults = opts.faults or LinkFaults()
     in_faults = LinkFaults(faults.loss, faults.dup, faults.reorder, faults.seed + 1)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(opts.bind_addr)
+    try:
+        sock.bind(opts.bind_addr)
+    except OSError as e:
+        sock.close()
+        print(f"sitl-plant: error: cannot bind the plant link to {opts.bind_addr[0]}:"
+              f"{opts.bind_addr[1]}: {e} (use --bind HOST:PORT)", file=log, flush=True)
+        return EXIT_USAGE
+    try:  # once, here: a name that does not resolve is a usage error, not a crash mid-flight
+        autopilot_addr = (str(socket.getaddrinfo(opts.autopilot_addr[0], opts.autopilot_addr[1],
+                                                 socket.AF_INET, socket.SOCK_DGRAM)[0][4][0]),
+                          opts.autopilot_addr[1])
+    except OSError as e:
+        sock.close()
+        print(f"sitl-plant: error: cannot resolve --autopilot {opts.autopilot_addr[0]}:"
+              f"{opts.autopilot_addr[1]}: {e}", file=log, flush=True)
+        return EXIT_USAGE
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
     out = opts.out_dir
     truth = tlog = None
@@ -90,7 +106,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO = sys.stderr) -> int:
 
     def send(d: bytes) -> None:
         for x in faults.process(d):
-            sock.sendto(x, opts.autopilot_addr)
+            sock.sendto(x, autopilot_addr)
         if tlog is not None:
             tlog.write_datagram(d)
 
