@@ -211,7 +211,9 @@ def checked_params(args: argparse.Namespace) -> dict[str, float]:
 
 def _refuse_bad_args(
         command: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
-    """Exit 2 with the reason before anything starts (no process, no file) on a bad setting."""
+    """Exit 2 with the reason before anything starts (no process, no file) on a bad setting.
+    Then SIGTERM and SIGHUP (``timeout``, ``kill``, a closed terminal) stop the flight as
+    Ctrl-C does: both processes stopped, the records and ``flight.rrd`` closed and complete."""
 
     def checked(args: argparse.Namespace) -> int:
         try:
@@ -219,8 +221,17 @@ def _refuse_bad_args(
         except ValueError as e:  # ParamError included
             print(f"gcs sim: error: {e}", file=sys.stderr)
             return 2
-        return command(args)
+        saved = {s: signal.signal(s, _interrupt) for s in (signal.SIGTERM, signal.SIGHUP)}
+        try:
+            return command(args)
+        finally:
+            for s, handler in saved.items():
+                signal.signal(s, handler)
     return checked
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -231,6 +231,28 @@ def test_ctrl_c_stops_everything(tmp_path: Path) -> None:
     assert len(struct.unpack_from(">Q", (tmp_path / "flight.tlog").read_bytes())) == 1
 
 
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
+def test_sigterm_to_gcs_alone_stops_both_and_closes_the_recording(tmp_path: Path,
+                                                                   sig: signal.Signals) -> None:
+    """`timeout`, `kill` or a closed terminal signal gcs sim only: it stops both children and
+    leaves a complete flight.rrd (footer and all: `rerun rrd verify`), as Ctrl-C does."""
+    proc = _start_paced(tmp_path)
+    kids = _wait_children(proc, 2)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and not (tmp_path / "plant_truth.f64").exists():
+        time.sleep(0.05)
+    time.sleep(1.5)
+    proc.send_signal(sig)
+    proc.communicate(timeout=30)
+    assert proc.returncode == 130
+    for k in kids:
+        assert not _alive(k)
+    rrd = tmp_path / "flight.rrd"
+    verify = subprocess.run([str(Path(sys.executable).parent / "rerun"), "rrd", "verify",
+                             str(rrd)], capture_output=True, text=True, timeout=60)
+    assert verify.returncode == 0, verify.stdout + verify.stderr
+
+
 def test_impact_is_reported_with_its_exit_code(tmp_path: Path) -> None:
     """With the thrust capped at 1 N the aircraft cannot hold height: impact, exit code 4."""
     r = _sim(tmp_path, "--duration", "300", "--param", "THR_MAX=1")
