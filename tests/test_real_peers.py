@@ -422,6 +422,11 @@ def test_mavproxy_fetches_params_sets_one_and_changes_height(sim: Sim, observer:
         assert observer.mode() == "GUIDED"
         window = observer.held(target_m, 60.0)
         assert max(abs(h - target_m) for h in window) <= TOL_M
+
+        mark = len(tmux.screen())
+        tmux.type("mode AUTO")  # MAVProxy's ArduPlane table: custom mode 10
+        tmux.wait_for(r"Mode AUTO", 10.0, mark)
+        assert observer.mode() == "AUTO"
         assert "MAVPROXY EXITED" not in tmux.screen()
     except BaseException:
         print(f"--- MAVProxy screen ---\n{tmux.screen()}")
