@@ -7,6 +7,7 @@ without docker-compose outside CI; in CI (CI set) a missing binary is a failure.
 from __future__ import annotations
 
 import os
+import re
 import shlex
 import shutil
 import subprocess
@@ -158,3 +159,21 @@ def test_viewer_and_gcs_link_are_published() -> None:
     assert {(web, "tcp"), (grpc, "tcp")} <= _published(services["rerun"])
     gcs_port = _host_port(_flag(_argv(services["autopilot"]), "--gcs-bind"))[1]
     assert (gcs_port, "udp") in _published(services["autopilot"])
+
+
+def test_every_service_command_parses_with_its_program_s_own_parser() -> None:
+    """A flag renamed in a program but not in the compose file fails here, not in a container."""
+    from autopilot.__main__ import build_parser as autopilot_parser
+    from gcs_tools.__main__ import build_parser as gcs_parser
+    from gcs_tools.cli_review import parse_sink
+    from sitl_plant.__main__ import build_parser as plant_parser
+
+    def argv(name: str) -> list[str]:  # ${VAR:-default} as compose fills it with no VAR set
+        return [re.sub(r"\$\{\w+:-([^}]*)\}", r"\1", a) for a in _argv(services[name])[1:]]
+
+    services = _load()
+    plant_parser().parse_args(argv("plant"))
+    autopilot_parser().parse_args(argv("autopilot"))
+    gcs_args = gcs_parser().parse_args(argv("gcs"))
+    sink = parse_sink(gcs_args.rerun)
+    assert (sink.kind, sink.url) == ("connect", "rerun+http://rerun:9876/proxy")
