@@ -80,10 +80,12 @@ def test_param_and_mode_over_udp(signed_sim: tuple[str, Path, Path]) -> None:
 
 def test_signing_counters_after_the_flight(signed_sim: tuple[str, Path, Path]) -> None:
     url, key, out = signed_sim
+    # signed first: its answer proves the vehicle is up, so the unsigned attempts that follow
+    # reach it (sent before its port is bound, they would be lost, not rejected)
+    r = _gcs("alt", "25", "--connect", url, "--signing-key", str(key))
+    assert r.returncode == 0, r.stdout + r.stderr
     r = _gcs("alt", "25", "--connect", url, "--timeout", "2")
     assert r.returncode == 2
-    r = _gcs("alt", "25", "--connect", url, "--signing-key", str(key))
-    assert r.returncode == 0
     # stop the flight and read the vehicle's counters
     subprocess.run(["pkill", "-INT", "-f", f"gcs-bind 127.0.0.1:{url.rsplit(':', 1)[1]}"],
                    check=False)
