@@ -10,7 +10,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from autopilot.process import EXIT_USAGE, SPIN_DEFAULT_S, ProcessOptions, run
 from autopilot.reference import PaperScenario
 from autopilot.vehicle import Vehicle
 from seaskim.cli import apply_toml_defaults, parse_addr
+from seaskim.wire import frame_period_us
 
 
 def _param(text: str) -> tuple[str, float]:
@@ -101,10 +101,10 @@ def main(argv: list[str] | None = None) -> int:
         params = ParamSet(overrides)
         scenario = PaperScenario(args.initial_height, args.final_height, args.cruise_time,
                                  args.descent_time, 1e9)
-        if not (math.isfinite(args.rate) and args.rate > 0) or \
-                abs(round(1e6 / args.rate) * args.rate - 1e6) > 1e-6:
-            raise ValueError(f"--rate {args.rate}: the period must be whole microseconds")
-        frame_us = round(1e6 / args.rate)
+        try:
+            frame_us = frame_period_us(args.rate)
+        except ValueError as e:
+            raise ValueError(f"--rate: {e}") from None
     except (ParamError, ValueError) as e:
         print(f"autopilot: error: {e}", file=sys.stderr)
         return EXIT_USAGE

@@ -25,6 +25,7 @@ from gcs_tools.flight import flight_metrics
 from gcs_tools.options import add_sea_options
 from seaskim.linkfaults import LinkFaults
 from seaskim.records import read_records
+from seaskim.wire import frame_period_us
 from sitl_plant.plant import PlantConfig
 from sitl_plant.process import TRUTH_COLUMNS
 from sitl_plant.waves import sea_state
@@ -199,8 +200,10 @@ def checked_params(args: argparse.Namespace) -> dict[str, float]:
     except ValueError as e:
         raise ValueError(f"--rate {args.rate:g} / --physics-rate {args.physics_rate:g} / "
                          f"--seed {args.seed}: {e}") from None
-    if abs(round(1e6 / args.rate) * args.rate - 1e6) > 1e-6:
-        raise ValueError(f"--rate {args.rate:g}: the frame period must be whole microseconds")
+    try:
+        frame_period_us(args.rate)
+    except ValueError as e:
+        raise ValueError(f"--rate: {e}") from None
     if args.speed is not None and not (math.isfinite(args.speed) and args.speed > 0):
         raise ValueError(f"--speed must be > 0, got {args.speed:g}")
     if args.link_timeout is not None and not args.link_timeout > 0:

@@ -76,6 +76,18 @@ class DecodedSensors(NamedTuple):
     h_cal_m: float
 
 
+def frame_period_us(rate_hz: float) -> int:
+    """The lockstep frame period in whole microseconds (frames are stamped ``k * period`` in
+    ``time_usec``); ValueError for a rate whose period is not a whole number of them."""
+    if not (math.isfinite(rate_hz) and rate_hz > 0):
+        raise ValueError(f"frame rate must be finite and > 0 Hz, got {rate_hz!r}")
+    period_us = round(1e6 / rate_hz)
+    if period_us < 1 or abs(period_us * rate_hz - 1e6) > 1e-6:
+        raise ValueError(f"frame rate {rate_hz:g} Hz: the period must be a whole number of "
+                         "microseconds")
+    return period_us
+
+
 def sensor_wire(time_usec: int, radar_h_m: float, radar_hdot_m_s: float, x_m: float,
                 h_cal_m: float, v_m_s: float, gamma_rad: float, theta_rad: float,
                 q_rad_s: float) -> SensorWire:

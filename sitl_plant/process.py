@@ -20,6 +20,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from seaskim.linkfaults import LinkFaults
 from seaskim.records import RecordWriter
 from seaskim.tlog import TlogWriter
+from seaskim.wire import frame_period_us
 from sitl_plant.lockstep import PlantLockstep
 from sitl_plant.plant import Plant, PlantConfig
 
@@ -61,10 +62,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     signal.signal(signal.SIGTERM, _on_signal)
     signal.signal(signal.SIGINT, _on_signal)
     plant = Plant(config)
-    frame_us = round(1e6 / config.sensor_rate_hz)
-    if abs(frame_us * config.sensor_rate_hz - 1e6) > 1e-6:
-        raise ValueError(f"sensor_rate_hz={config.sensor_rate_hz}: the frame period must be a "
-                         "whole number of microseconds")
+    frame_us = frame_period_us(config.sensor_rate_hz)
     # a fresh session id per process run tells the autopilot that a new simulation started
     link = PlantLockstep(frame_us, opts.sysid, PLANT_COMPID, opts.sysid,
                          session=secrets.randbelow(255) + 1)

@@ -15,7 +15,7 @@ BAD = [
     (["--duration", "nan"], "--duration"),
     (["--rate", "0"], "sensor_rate_hz"),
     (["--rate", "3"], "whole multiple"),
-    (["--rate", "30", "--physics-rate", "30"], "whole microseconds"),
+    (["--rate", "30", "--physics-rate", "30"], "whole number of microseconds"),
     (["--physics-rate", "150"], "whole multiple"),
     (["--param", "NDO_L0=abc"], "not a number"),
     (["--param", "NDO_L0=1e9"], "NDO_L0"),

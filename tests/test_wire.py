@@ -321,3 +321,15 @@ def test_trailing_zeros_are_truncated_on_the_wire() -> None:
     assert data[1] == wire._ODOM_S.size - 1  # quality 0 (no radar return) is not sent
     got = decode_sensor_datagram(data, LinkCounters(), SYS)
     assert got is not None and _bits(tuple(got)) == _bits(tuple(w))
+
+
+@pytest.mark.parametrize(("rate_hz", "period_us"), [(100.0, 10_000), (1000.0, 1000), (50.0, 20_000),
+                                                    (1e6, 1)])
+def test_frame_period_is_whole_microseconds(rate_hz: float, period_us: int) -> None:
+    assert wire.frame_period_us(rate_hz) == period_us
+
+
+@pytest.mark.parametrize("rate_hz", [0.0, -100.0, math.nan, math.inf, 30.0, 3e6])
+def test_frame_period_refuses_rates_without_a_whole_microsecond_period(rate_hz: float) -> None:
+    with pytest.raises(ValueError, match="frame rate"):
+        wire.frame_period_us(rate_hz)
