@@ -220,7 +220,7 @@ def _refuse_bad_args(
 
     def checked(args: argparse.Namespace) -> int:
         try:
-            checked_params(args)
+            args.checked_params = checked_params(args)  # run() flies with these
         except ValueError as e:  # ParamError included
             print(f"gcs sim: error: {e}", file=sys.stderr)
             return 2
@@ -238,7 +238,7 @@ def _interrupt(signum: int, frame: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    params = checked_params(args)
+    params: dict[str, float] = args.checked_params  # set by _refuse_bad_args
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     for stale in ("summary.json", "plant_summary.json", "autopilot_summary.json"):

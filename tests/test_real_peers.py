@@ -60,15 +60,8 @@ class Sim:
 
     def wait_log(self, pattern: str, timeout_s: float) -> re.Match[str]:
         """First match of pattern in what gcs sim (and its children) printed."""
-        deadline = time.monotonic() + timeout_s
-        while True:
-            found = re.search(pattern, self.log.read_text(errors="replace"))
-            if found:
-                return found
-            if time.monotonic() > deadline:
-                raise AssertionError(f"{pattern!r} not in the gcs sim log within "
-                                     f"{timeout_s:g} s:\n{self.log.read_text()}")
-            time.sleep(0.1)
+        return _wait_match(lambda: self.log.read_text(errors="replace"), re.compile(pattern),
+                           timeout_s, 0, "the gcs sim log", 0.1)
 
 
 def _stop_group(proc: subprocess.Popen[Any]) -> None:
@@ -87,6 +80,22 @@ def _stop_group(proc: subprocess.Popen[Any]) -> None:
         os.killpg(proc.pid, signal.SIGKILL)
     except ProcessLookupError:
         pass
+
+
+def _wait_match(read: Callable[[], str], pattern: re.Pattern[str], timeout_s: float,
+                after: int, where: str, every_s: float) -> re.Match[str]:
+    """Poll read() until pattern matches from offset `after`; AssertionError with the text
+    after timeout_s."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        text = read()
+        found = pattern.search(text, after)
+        if found:
+            return found
+        if time.monotonic() > deadline:
+            raise AssertionError(f"{pattern.pattern!r} not in {where} within {timeout_s:g} s:"
+                                 f"\n{text}")
+        time.sleep(every_s)
 
 
 @pytest.fixture
@@ -359,15 +368,8 @@ class Tmux:
 
     def wait_for(self, pattern: str, timeout_s: float, after: int = 0) -> re.Match[str]:
         """First match of pattern in the screen text from offset `after`."""
-        deadline = time.monotonic() + timeout_s
-        while True:
-            found = re.compile(pattern, re.M).search(self.screen(), after)
-            if found:
-                return found
-            if time.monotonic() > deadline:
-                raise AssertionError(f"{pattern!r} not on the MAVProxy screen within "
-                                     f"{timeout_s:g} s:\n{self.screen()}")
-            time.sleep(0.2)
+        return _wait_match(self.screen, re.compile(pattern, re.M), timeout_s, after,
+                           "the MAVProxy screen", 0.2)
 
     def kill(self) -> None:
         subprocess.run(self.base + ["kill-server"], capture_output=True, timeout=10)
