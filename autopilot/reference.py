@@ -11,6 +11,10 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
 
 class RefPoint(NamedTuple):
     """Reference height (m), rate (m/s), acceleration (m/s^2)."""
@@ -45,14 +49,47 @@ class Quintic:
         return Quintic(t0_s, T, (h0, v0, 0.5 * a0, c3, c4, c5), h1_m)
 
     def at(self, t_s: float) -> RefPoint:
-        tau = min(max(t_s - self.t0_s, 0.0), self.duration_s)
-        c0, c1, c2, c3, c4, c5 = self.c
-        h = c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
-        if t_s - self.t0_s >= self.duration_s:
-            return RefPoint(self.h1_m if math.isfinite(self.h1_m) else h, 0.0, 0.0)
-        v = c1 + tau * (2 * c2 + tau * (3 * c3 + tau * (4 * c4 + tau * 5 * c5)))
-        a = 2 * c2 + tau * (6 * c3 + tau * (12 * c4 + tau * 20 * c5))
-        return RefPoint(h, v, a)
+        return RefPoint(*quintic_at(self.row(), t_s))
+
+    def row(self) -> NDArray[np.float64]:
+        """The segment as a row of :data:`SEGMENT_COLUMNS` (what the compiled code reads)."""
+        return np.array((self.t0_s, self.duration_s, *self.c, self.h1_m))
+
+
+SEGMENT_COLUMNS = ("t0_s", "duration_s", "c0", "c1", "c2", "c3", "c4", "c5", "h1_m")
+"""A quintic segment as a float64 row (the compiled reference reads these)."""
+
+
+@njit(cache=True)
+def quintic_at(seg: NDArray[np.float64], t_s: float) -> tuple[float, float, float]:
+    """One segment (a row of :data:`SEGMENT_COLUMNS`) at ``t_s``: (h, hdot, hddot), the only
+    copy of the polynomial. Before its start it gives its start; at and after its end the
+    exact end height at rest."""
+    t0, duration = seg[0], seg[1]
+    tau = t_s - t0
+    if 0.0 > tau:  # min(max(tau, 0), duration) as Python's min/max (NaN stays NaN)
+        tau = 0.0
+    if duration < tau:
+        tau = duration
+    c0, c1, c2, c3, c4, c5 = seg[2], seg[3], seg[4], seg[5], seg[6], seg[7]
+    h = c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
+    if t_s - t0 >= duration:
+        h1 = seg[8]
+        return (h1 if math.isfinite(h1) else h), 0.0, 0.0
+    v = c1 + tau * (2 * c2 + tau * (3 * c3 + tau * (4 * c4 + tau * 5 * c5)))
+    a = 2 * c2 + tau * (6 * c3 + tau * (12 * c4 + tau * 20 * c5))
+    return h, v, a
+
+
+@njit(cache=True)
+def reference_at(table: NDArray[np.float64], initial_h_m: float, t_s: float
+                 ) -> tuple[float, float, float]:
+    """A piecewise-quintic reference (rows of :data:`SEGMENT_COLUMNS` in time order) at
+    ``t_s``: the last segment started at or before ``t_s``, else the initial height."""
+    for i in range(table.shape[0] - 1, -1, -1):
+        if t_s >= table[i, 0]:
+            return quintic_at(table[i], t_s)
+    return initial_h_m, 0.0, 0.0
 
 
 class HeightReference:
@@ -62,7 +99,7 @@ class HeightReference:
         if not math.isfinite(initial_h_m):
             raise ValueError(f"initial_h_m must be finite, got {initial_h_m!r}")
         self._initial = initial_h_m
-        self._segments: list[Quintic] = []
+        self._set_segments([])
 
     @property
     def target_h_m(self) -> float:
@@ -70,10 +107,16 @@ class HeightReference:
         return self._segments[-1].h1_m if self._segments else self._initial
 
     def at(self, t_s: float) -> RefPoint:
-        for seg in reversed(self._segments):
-            if t_s >= seg.t0_s:
-                return seg.at(t_s)
-        return RefPoint(self._initial, 0.0, 0.0)
+        return RefPoint(*reference_at(self._table, self._initial, t_s))
+
+    def table(self) -> tuple[NDArray[np.float64], float]:
+        """The segments as rows of :data:`SEGMENT_COLUMNS` and the initial height (for
+        :func:`reference_at` in compiled code)."""
+        return self._table, self._initial
+
+    def _set_segments(self, segments: list[Quintic]) -> None:
+        self._segments = segments
+        self._table = np.array([seg.row() for seg in segments]).reshape(-1, len(SEGMENT_COLUMNS))
 
     def add_move(self, t0_s: float, h1_m: float, duration_s: float) -> None:
         """Append a move starting at ``t0_s`` (at or after the last segment's start)."""
@@ -81,7 +124,8 @@ class HeightReference:
             raise ValueError("moves must be added in time order")
         if not math.isfinite(h1_m):
             raise ValueError(f"target height must be finite, got {h1_m!r}")
-        self._segments.append(Quintic.joining(t0_s, duration_s, self.at(t0_s), h1_m))
+        self._set_segments([*self._segments,
+                            Quintic.joining(t0_s, duration_s, self.at(t0_s), h1_m)])
 
     def retarget(self, t_s: float, h1_m: float, mean_rate_m_s: float,
                  min_duration_s: float = 2.0) -> float:
@@ -97,10 +141,10 @@ class HeightReference:
         if self._segments and same and self._segments[-1].t0_s <= t_s:
             return self._segments[-1].duration_s
         # moves starting now or later are replaced; of the past, two suffice for at()
-        self._segments = [s for s in self._segments if s.t0_s < t_s][-2:]
+        self._set_segments([s for s in self._segments if s.t0_s < t_s][-2:])
         start = self.at(t_s)
         duration = max(abs(h1_m - start.h_m) / mean_rate_m_s, min_duration_s)
-        self._segments.append(Quintic.joining(t_s, duration, start, h1_m))
+        self._set_segments([*self._segments, Quintic.joining(t_s, duration, start, h1_m)])
         return duration
 
 

@@ -14,8 +14,9 @@ autopilot -> plant:
   HIL_ACTUATOR_CONTROLS (93) time_usec = the stamp it answers; controls[0] = T / 800 N,
                             controls[1] = delta_e / 30 deg; flags = LOCKSTEP
 
-Every control-path value is a float32 field. :func:`sensor_wire` and :func:`actuator_wire`
-apply exactly the rounding the bytes apply, so the in-process runner (which skips the bytes)
+Every control-path value is a float32 field. :func:`sensor_values` and :func:`actuator_values`
+(compiled, called by :func:`sensor_wire` / :func:`actuator_wire` and by the whole-flight
+runner) apply exactly the rounding the bytes apply, so the in-process runner (which skips the bytes)
 and the two-process SITL see identical numbers. The codec below is sockets-free: bytes in,
 values out (h11 style). It is hand-written on the metadata of pymavlink's generated classes
 (ids, CRC extras, wire formats: nothing copied) because pymavlink's pack/decode costs ~25 us
@@ -31,7 +32,9 @@ import time
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+import numpy as np
 from fastcrc import crc16
+from numba import njit
 from pymavlink.dialects.v20 import common as mavlink
 
 THRUST_FULL_SCALE_N = 800.0
@@ -39,8 +42,6 @@ THRUST_FULL_SCALE_N = 800.0
 ELEVATOR_FULL_SCALE_RAD = math.radians(30.0)
 """controls[1] = +-1.0 means this elevator deflection (paper Table 2)."""
 
-_F32 = struct.Struct("<9f")
-_F32_2 = struct.Struct("<2f")
 
 
 def f32(x: float) -> float:
@@ -90,23 +91,60 @@ def frame_period_us(rate_hz: float) -> int:
     return period_us
 
 
+@njit(cache=True)
+def sensor_values(radar_h_m: float, radar_hdot_m_s: float, x_m: float, h_cal_m: float,
+                  v_m_s: float, gamma_rad: float, theta_rad: float, q_rad_s: float
+                  ) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The nine float32 values of a sensor datagram (the only copy of the plant side of the
+    wire's rounding; compiled, so the whole-flight runner calls it too): -h, -hdot, the pitch
+    quaternion [cos, 0, sin, 0] of theta / 2, q, x, -h_cal, vx = V cos(gamma),
+    vz = -V sin(gamma). A value beyond float32's range becomes +-inf (the receiver's range
+    check refuses it)."""
+    half = 0.5 * theta_rad
+    f = np.float32
+    return (float(f(-radar_h_m)), float(f(-radar_hdot_m_s)), float(f(math.cos(half))),
+            float(f(math.sin(half))), float(f(q_rad_s)), float(f(x_m)), float(f(-h_cal_m)),
+            float(f(v_m_s * math.cos(gamma_rad))), float(f(-v_m_s * math.sin(gamma_rad))))
+
+
+@njit(cache=True)
+def decoded_values(time_usec: int, radar_z_m: float, radar_vz_m_s: float, q_w: float,
+                   q_y: float, pitchspeed_rad_s: float, x_m: float, z_m: float, vx_m_s: float,
+                   vz_m_s: float
+                   ) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The autopilot side, once: wire values -> SI (t, h, hdot, V, gamma, theta, q, x, h_cal):
+    theta from the quaternion, V and gamma from the velocity."""
+    return (time_usec * 1e-6, -radar_z_m, -radar_vz_m_s, math.hypot(vx_m_s, vz_m_s),
+            math.atan2(-vz_m_s, vx_m_s), 2.0 * math.atan2(q_y, q_w), pitchspeed_rad_s, x_m,
+            -z_m)
+
+
+@njit(cache=True)
+def actuator_values(thrust_n: float, elevator_rad: float) -> tuple[float, float]:
+    """The two float32 controls of an actuator reply (T / 800 N, delta_e / 30 deg)."""
+    return (float(np.float32(thrust_n / THRUST_FULL_SCALE_N)),
+            float(np.float32(elevator_rad / ELEVATOR_FULL_SCALE_RAD)))
+
+
+@njit(cache=True)
+def applied_values(throttle: float, elevator: float) -> tuple[float, float]:
+    """The plant side of an actuator reply: wire controls -> (thrust_n, elevator_rad)."""
+    return throttle * THRUST_FULL_SCALE_N, elevator * ELEVATOR_FULL_SCALE_RAD
+
+
 def sensor_wire(time_usec: int, radar_h_m: float, radar_hdot_m_s: float, x_m: float,
                 h_cal_m: float, v_m_s: float, gamma_rad: float, theta_rad: float,
                 q_rad_s: float) -> SensorWire:
-    """Plant side: SI measurement -> wire values (pitch as the quaternion [cos, 0, sin, 0])."""
-    half = 0.5 * theta_rad
-    vals = _F32.unpack(_F32.pack(
-        -radar_h_m, -radar_hdot_m_s, math.cos(half), math.sin(half), q_rad_s, x_m, -h_cal_m,
-        v_m_s * math.cos(gamma_rad), -v_m_s * math.sin(gamma_rad)))
-    return SensorWire(time_usec, *vals)
+    """Plant side: SI measurement -> wire values (:func:`sensor_values`)."""
+    return SensorWire(time_usec, *sensor_values(radar_h_m, radar_hdot_m_s, x_m, h_cal_m,
+                                                v_m_s, gamma_rad, theta_rad, q_rad_s))
 
 
 def decode_sensors(w: SensorWire) -> DecodedSensors:
-    """Autopilot side: wire values -> SI (theta from the quaternion, V and gamma from velocity)."""
-    return DecodedSensors(
-        w.time_usec * 1e-6, -w.radar_z_m, -w.radar_vz_m_s, math.hypot(w.vx_m_s, w.vz_m_s),
-        math.atan2(-w.vz_m_s, w.vx_m_s), 2.0 * math.atan2(w.q_y, w.q_w), w.pitchspeed_rad_s,
-        w.x_m, -w.z_m)
+    """Autopilot side: wire values -> SI (:func:`decoded_values`)."""
+    return DecodedSensors(*decoded_values(w.time_usec, w.radar_z_m, w.radar_vz_m_s, w.q_w,
+                                          w.q_y, w.pitchspeed_rad_s, w.x_m, w.z_m, w.vx_m_s,
+                                          w.vz_m_s))
 
 
 class ActuatorWire(NamedTuple):
@@ -116,15 +154,13 @@ class ActuatorWire(NamedTuple):
 
 
 def actuator_wire(time_usec: int, thrust_n: float, elevator_rad: float) -> ActuatorWire:
-    """Autopilot side: SI command -> wire values."""
-    c0, c1 = _F32_2.unpack(_F32_2.pack(thrust_n / THRUST_FULL_SCALE_N,
-                                       elevator_rad / ELEVATOR_FULL_SCALE_RAD))
-    return ActuatorWire(time_usec, c0, c1)
+    """Autopilot side: SI command -> wire values (:func:`actuator_values`)."""
+    return ActuatorWire(time_usec, *actuator_values(thrust_n, elevator_rad))
 
 
 def decode_actuators(w: ActuatorWire) -> tuple[float, float]:
-    """Plant side: wire values -> (thrust_n, elevator_rad)."""
-    return w.throttle * THRUST_FULL_SCALE_N, w.elevator * ELEVATOR_FULL_SCALE_RAD
+    """Plant side: wire values -> (thrust_n, elevator_rad) (:func:`applied_values`)."""
+    return applied_values(w.throttle, w.elevator)
 
 
 # ------------------------------------------------------------------------------------------
