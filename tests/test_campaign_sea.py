@@ -180,3 +180,40 @@ def test_sensor_flags_map_onto_the_flight_spec_and_defaults_keep_the_paper_fligh
     assert cfg.altimeter.beam_rad == 0.0 and cfg.altimeter.latency_s == 0.03
     assert cfg.wave_cutoff_fp == 16.0 and cfg.n_wave_components == 261
     assert cfg.ins.h_noise_std_m == 0.1
+
+
+def test_height_modes_axis_flies_each_mode_and_reports_it_per_case(tmp_path: Path) -> None:
+    doc = tomllib.loads("""
+[grid]
+controllers = ["pid-lift"]
+sea_states = [5]
+seeds = 1
+height_modes = ["follow", "clearance"]
+conditions = [{preset = "realistic", encounter = "head"}]
+""")
+    spec = spec_from_mapping(doc)
+    spec = CampaignSpec(controllers=spec.controllers, sea_levels=spec.sea_levels,
+                        conditions=spec.conditions, seeds=spec.seeds,
+                        height_modes=spec.height_modes, scenarios=(Scenario(profile=SHORT),))
+    assert spec.n_flights == 2
+    follow, clearance = flights(spec)
+    assert follow.spec.params == ()  # a follow flight is the flight of before modes existed
+    assert dict(clearance.spec.params) == {"HGT_MODE": 2.0}
+    assert follow.key != clearance.key
+    assert spec_from_mapping(tomllib.loads(spec_to_toml(spec))).height_modes == (
+        "follow", "clearance")
+    fly_all(spec, tmp_path, lambda: ThreadPoolExecutor(1))
+    rows = grid_rows(spec, tmp_path)
+    assert [r["height_mode"] for r in rows] == ["follow", "clearance"]
+    cases = summarise(rows)
+    assert sorted(c["height_mode"] for c in cases) == ["clearance", "follow"]
+    table = "\n".join(condition_table(cases, spec.controllers))
+    assert "[clearance]" in table
+    # rows stored before height modes existed count as follow
+    old = [{k: v for k, v in r.items() if k != "height_mode"} for r in rows[:1]]
+    assert summarise(old)[0]["height_mode"] == "follow"
+
+
+def test_unknown_height_mode_is_refused() -> None:
+    with pytest.raises(ValueError, match="height mode"):
+        spec_from_mapping({"grid": {"height_modes": ["hover"]}})

@@ -35,7 +35,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from gcs_tools.experiments.campaign_report import summary_markdown
-from gcs_tools.experiments.campaign_spec import CampaignFlight, CampaignSpec, flights
+from gcs_tools.experiments.campaign_spec import CampaignFlight, CampaignSpec, flights, height_mode
 from gcs_tools.experiments.grid import (
     METRIC_KEYS,
     ExecutorFactory,
@@ -66,20 +66,23 @@ SERIES_SIGNALS: tuple[str, ...] = (
 """Signals kept per flight with ``--series``."""
 
 ROW_KEYS: tuple[str, ...] = (
-    "key", "controller", "sea_state", "preset", "encounter", "seed", "scenario", "duration_s",
-    "initial_h_m", "final_h_m", "cruise_s", "descent_s", "cruise_speed_m_s", "physics_rate_hz",
-    "sensor_rate_hz", *PLANT_ROW_KEYS, *METRIC_KEYS, "error", "session", "worker",
+    "key", "controller", "sea_state", "preset", "encounter", "seed", "scenario", "height_mode",
+    "duration_s", "initial_h_m", "final_h_m", "cruise_s", "descent_s", "cruise_speed_m_s",
+    "physics_rate_hz", "sensor_rate_hz", *PLANT_ROW_KEYS, *METRIC_KEYS, "error", "session",
+    "worker",
 )
 """Columns of the results table, in order."""
 
-CASE_KEYS: tuple[str, ...] = ("preset", "encounter", "scenario", "sea_state", "controller")
-"""A campaign's cases: controller x condition."""
+CASE_KEYS: tuple[str, ...] = ("preset", "encounter", "scenario", "sea_state", "controller",
+                              "height_mode")
+"""A campaign's cases: controller (and height mode) x condition."""
 
 
 def spec_row(flight: CampaignFlight) -> Row:
     """The columns that say what was flown."""
     s, p = flight.spec, flight.spec.scenario
-    return {"key": flight.key, "controller": s.controller, "sea_state": s.sea_level,
+    return {"key": flight.key, "controller": s.controller, "height_mode": height_mode(s),
+            "sea_state": s.sea_level,
             "preset": s.preset, "encounter": s.encounter, "seed": s.seed,
             "scenario": flight.scenario, "duration_s": p.duration_s, "initial_h_m": p.initial_h_m,
             "final_h_m": p.final_h_m, "cruise_s": p.cruise_s, "descent_s": p.descent_s,
@@ -94,8 +97,10 @@ def spec_row(flight: CampaignFlight) -> Row:
 
 
 def summarise(rows: Sequence[Row]) -> list[dict[str, Any]]:
-    """Per controller x condition: counts, outcomes and statistics over completed flights."""
-    return summarise_by(rows, CASE_KEYS)
+    """Per controller x condition: counts, outcomes and statistics over completed flights
+    (rows stored before height modes existed were flown in follow mode)."""
+    return summarise_by([r if "height_mode" in r else {**r, "height_mode": "follow"}
+                         for r in rows], CASE_KEYS)
 
 
 def progress_line(done: int, total: int, new_done: int, elapsed_s: float,
@@ -257,4 +262,4 @@ def _boxplots(rows: Sequence[Row], spec: CampaignSpec, out: Path) -> list[Path]:
     from gcs_tools.figures.boxplots import draw_boxplots  # matplotlib only when drawing
 
     return draw_boxplots(rows, spec.scenarios, spec.conditions, spec.sea_levels,
-                         spec.controllers, out)
+                         spec.controllers, out, spec.height_modes)

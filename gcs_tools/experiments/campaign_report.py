@@ -7,6 +7,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from autopilot.params import HEIGHT_MODES
 from gcs_tools.experiments.campaign_spec import CampaignSpec
 from gcs_tools.experiments.paper import (
     PAPER_TABLE7_FAILED,
@@ -44,15 +45,28 @@ def _failed(case: dict[str, Any]) -> str:
     return f"{case['n_failed']} (" + outcome_counts(bad) + ")"
 
 
+def case_name(case: dict[str, Any]) -> str:
+    """A case's display name: the controller's, with its height mode unless follow."""
+    mode = case.get("height_mode", "follow")
+    name = controller_name(case["controller"])
+    return name if mode == "follow" else f"{name} [{mode}]"
+
+
+def _case_order(controllers: Sequence[str]) -> Any:
+    order = {c: i for i, c in enumerate(controllers)}
+    modes = {m: i for i, m in enumerate(HEIGHT_MODES)}
+    return lambda c: (order.get(c["controller"], len(order)),
+                      modes.get(c.get("height_mode", "follow"), len(modes)))
+
+
 def condition_table(cases: Sequence[dict[str, Any]], controllers: Sequence[str]) -> list[str]:
     """One condition's rows: RMSE median, IQR, 95 % CI beside the level-flight baseline (the
     median RMSE of flying level, ``level_flight_rmse_m``); accuracy, max error, saturation,
     clearance, envelope excursions."""
-    order = {c: i for i, c in enumerate(controllers)}
     rows = []
-    for c in sorted(cases, key=lambda c: order.get(c["controller"], len(order))):
+    for c in sorted(cases, key=_case_order(controllers)):
         r, a = c["rmse_m"], c["accuracy"]
-        rows.append([controller_name(c["controller"]), str(c["n"]), _failed(c), _cell(r, "median"),
+        rows.append([case_name(c), str(c["n"]), _failed(c), _cell(r, "median"),
                      _cell(c.get("level_flight_rmse_m"), "median"),
                      _interval(r, "q1", "q3"), _interval(r, "ci_low", "ci_high"),
                      _cell(a, "median", 2, 100.0), _interval(a, "q1", "q3", 2, 100.0),
@@ -85,9 +99,9 @@ def ranking(cases: Sequence[dict[str, Any]]) -> str:
                    and prev["ci_high"] < cur["ci_low"] else " ~ ")
             parts.append(sep)
         failed = c["n"] - c["n_completed"]
-        parts.append(f"{controller_name(c['controller'])} {fmt_wide(c['rmse_m']['median'], 4)}"
+        parts.append(f"{case_name(c)} {fmt_wide(c['rmse_m']['median'], 4)}"
                      + (f" ({failed}/{c['n']} failed)" if failed else ""))
-    dead = [f"{controller_name(c['controller'])} (all {c['n']} failed)" for c in cases
+    dead = [f"{case_name(c)} (all {c['n']} failed)" for c in cases
             if c["rmse_m"] is None]
     return "".join(parts) + ("; " + ", ".join(dead) if dead else "")
 
@@ -95,7 +109,7 @@ def ranking(cases: Sequence[dict[str, Any]]) -> str:
 def baseline_sentence(cases: Sequence[dict[str, Any]]) -> str:
     """Which controllers beat the level-flight baseline (median RMSE below the median baseline
     of their own flights), and by what ratio each scores against it."""
-    ratios = [(controller_name(c["controller"]), baseline_ratio(c)) for c in cases]
+    ratios = [(case_name(c), baseline_ratio(c)) for c in cases]
     known = [(n, r) for n, r in ratios if r is not None]
     if not known:
         return ""
@@ -126,7 +140,8 @@ def table7_comparison(cases: Sequence[dict[str, Any]]) -> list[str]:
     out = []
     groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
     for c in cases:
-        if c["sea_state"] == PAPER_TABLE7_LEVEL and c["controller"] in PAPER_TABLE7_RMSE_M:
+        if (c["sea_state"] == PAPER_TABLE7_LEVEL and c["controller"] in PAPER_TABLE7_RMSE_M
+                and c.get("height_mode", "follow") == "follow"):
             groups.setdefault((c["preset"], c["encounter"], c["scenario"]), []).append(c)
     paper = [c for c, _ in sorted(PAPER_TABLE7_RMSE_M.items(), key=lambda kv: kv[1])]
     for (preset, encounter, scenario), cs in sorted(groups.items()):
@@ -155,7 +170,9 @@ def summary_markdown(command: str, spec: CampaignSpec, rows: Sequence[Row],
              f"Code revision: `{revision}`.", "",
              f"{len(rows)} of {spec.n_flights} flights stored ({len(spec.controllers)} "
              f"controllers x {len(spec.sea_levels)} sea levels x {len(spec.conditions)} "
-             f"conditions x {len(spec.seeds)} seeds x {len(spec.scenarios)} scenarios); "
+             f"conditions x {len(spec.seeds)} seeds x {len(spec.scenarios)} scenarios"
+             + (f" x {len(spec.height_modes)} height modes" if len(spec.height_modes) > 1
+                else "") + "); "
              f"{n_err} raised an error; flight wall time summed over workers {wall:.0f} s"
              + (f", this session's elapsed time {elapsed_s:.0f} s." if elapsed_s else "."), "",
              "Statistics are over the flights that completed (`failed` counts the others: "

@@ -15,7 +15,7 @@ from typing import Any
 
 import tomli_w
 
-from autopilot.params import CONTROLLERS
+from autopilot.params import CONTROLLERS, HEIGHT_MODES
 from autopilot.reference import PaperScenario
 from gcs_tools.flight import FlightSpec
 from sitl_plant.ins import InsParams
@@ -110,11 +110,16 @@ class CampaignSpec:
     conditions: tuple[tuple[Preset, Encounter], ...] = (("paper", "fixed"),)
     seeds: tuple[int, ...] = tuple(range(8))
     scenarios: tuple[Scenario, ...] = (Scenario(),)
+    height_modes: tuple[str, ...] = ("follow",)
+    """HGT_MODE of each controller's flights (every controller flies every mode)."""
 
     def __post_init__(self) -> None:
         for c in self.controllers:
             if c not in CONTROLLERS:
                 raise ValueError(f"controller must be one of {CONTROLLERS}, got {c!r}")
+        for m in self.height_modes:
+            if m not in HEIGHT_MODES:
+                raise ValueError(f"height mode must be one of {HEIGHT_MODES}, got {m!r}")
         for level in self.sea_levels:
             if isinstance(level, bool) or not isinstance(level, int) or not 1 <= level <= 8:
                 raise ValueError(f"sea level must be an integer 1-8, got {level!r}")
@@ -126,7 +131,8 @@ class CampaignSpec:
         names = [s.name for s in self.scenarios]
         if len(set(names)) != len(names):
             raise ValueError(f"scenario names must be unique, got {names}")
-        for axis in ("controllers", "sea_levels", "conditions", "seeds", "scenarios"):
+        for axis in ("controllers", "sea_levels", "conditions", "seeds", "scenarios",
+                     "height_modes"):
             values = getattr(self, axis)
             if not values:
                 raise ValueError(f"the grid needs at least one of {axis}")
@@ -136,7 +142,7 @@ class CampaignSpec:
     @property
     def n_flights(self) -> int:
         return (len(self.controllers) * len(self.sea_levels) * len(self.conditions)
-                * len(self.seeds) * len(self.scenarios))
+                * len(self.seeds) * len(self.scenarios) * len(self.height_modes))
 
 
 @dataclass(frozen=True)
@@ -158,6 +164,18 @@ def flight_key(spec: FlightSpec, scenario: str) -> str:
     return f"{spec.key()}-{scenario}-{digest}"
 
 
+def mode_params(mode: str) -> tuple[tuple[str, float], ...]:
+    """The parameter override of height mode ``mode`` (none for follow: a follow flight is
+    the same FlightSpec, and key, as before modes existed)."""
+    index = HEIGHT_MODES.index(mode)
+    return (("HGT_MODE", float(index)),) if index else ()
+
+
+def height_mode(spec: FlightSpec) -> str:
+    """The height mode ``spec`` flies (its HGT_MODE override, else follow)."""
+    return HEIGHT_MODES[int(dict(spec.params).get("HGT_MODE", 0.0))]
+
+
 def flights(spec: CampaignSpec) -> list[CampaignFlight]:
     """Every flight of ``spec``; seeds outermost so that a partial campaign covers every cell."""
     out = []
@@ -166,20 +184,24 @@ def flights(spec: CampaignSpec) -> list[CampaignFlight]:
             for preset, encounter in spec.conditions:
                 for level in spec.sea_levels:
                     for controller in spec.controllers:
-                        fs = FlightSpec(controller=controller, sea_level=level, preset=preset,
-                                        encounter=encounter, seed=seed, scenario=sc.profile,
-                                        cruise_speed_m_s=sc.cruise_speed_m_s,
-                                        physics_rate_hz=sc.physics_rate_hz,
-                                        sensor_rate_hz=sc.sensor_rate_hz)
-                        fs = sc.plant.apply(fs)
-                        out.append(CampaignFlight(flight_key(fs, sc.name), sc.name, fs))
+                        for mode in spec.height_modes:
+                            fs = FlightSpec(controller=controller, sea_level=level,
+                                            preset=preset, encounter=encounter, seed=seed,
+                                            scenario=sc.profile,
+                                            cruise_speed_m_s=sc.cruise_speed_m_s,
+                                            physics_rate_hz=sc.physics_rate_hz,
+                                            sensor_rate_hz=sc.sensor_rate_hz,
+                                            params=mode_params(mode))
+                            fs = sc.plant.apply(fs)
+                            out.append(CampaignFlight(flight_key(fs, sc.name), sc.name, fs))
     return out
 
 
 _SCENARIO_FIELDS = {f.name for f in fields(PaperScenario)}
 _FLIGHT_FIELDS = {"cruise_speed_m_s", "physics_rate_hz", "sensor_rate_hz"}
 _PLANT_FIELDS = {f.name for f in fields(PlantOptions)}
-_GRID_FIELDS = {"controllers", "sea_states", "presets", "encounters", "conditions", "seeds"}
+_GRID_FIELDS = {"controllers", "sea_states", "presets", "encounters", "conditions", "seeds",
+                "height_modes"}
 
 
 def _seeds(value: Any) -> tuple[int, ...]:
@@ -209,7 +231,8 @@ def _scenario(table: Mapping[str, Any], default_name: str, plant: PlantOptions) 
 def spec_from_mapping(doc: Mapping[str, Any]) -> CampaignSpec:
     """A campaign spec from a parsed TOML document (see docs/campaign.md for the format).
 
-    ``[grid]``: controllers, sea_states, seeds (N or a list), and either presets x encounters
+    ``[grid]``: controllers, sea_states, seeds (N or a list), height_modes (default
+    ["follow"]), and either presets x encounters
     (every combination) or conditions = [{preset=..., encounter=...}, ...]. ``[[scenario]]``
     (zero or more): name, PaperScenario's fields (duration_s, initial_h_m, final_h_m,
     cruise_s, descent_s), cruise_speed_m_s, physics_rate_hz, sensor_rate_hz and the plant
@@ -237,6 +260,8 @@ def spec_from_mapping(doc: Mapping[str, Any]) -> CampaignSpec:
         kw["sea_levels"] = tuple(grid["sea_states"])
     if "seeds" in grid:
         kw["seeds"] = _seeds(grid["seeds"])
+    if "height_modes" in grid:
+        kw["height_modes"] = tuple(str(m) for m in grid["height_modes"])
     if "conditions" in grid:
         if "presets" in grid or "encounters" in grid:
             raise ValueError("give either conditions or presets/encounters, not both")
@@ -258,7 +283,7 @@ def spec_to_toml(spec: CampaignSpec) -> str:
     """The TOML text of ``spec`` (read back by :func:`spec_from_mapping`), by ``tomli_w``."""
     doc: dict[str, Any] = {"grid": {
         "controllers": list(spec.controllers), "sea_states": list(spec.sea_levels),
-        "seeds": list(spec.seeds),
+        "seeds": list(spec.seeds), "height_modes": list(spec.height_modes),
         "conditions": [{"preset": p, "encounter": e} for p, e in spec.conditions]}}
     doc["scenario"] = [
         {"name": sc.name} | {f.name: getattr(sc.profile, f.name) for f in fields(PaperScenario)}

@@ -17,11 +17,18 @@ from seaskim.outcomes import Outcome  # noqa: E402
 Row = dict[str, Any]
 
 
+def _finite(x: Any) -> bool:
+    return x is not None and math.isfinite(x)
+
+
 def draw_boxplots(rows: Sequence[Row], scenarios: Sequence[Any],
                   conditions: Sequence[tuple[str, str]], sea_levels: Sequence[int],
-                  controllers: Sequence[str], out: Path) -> list[Path]:
+                  controllers: Sequence[str], out: Path,
+                  height_modes: Sequence[str] = ("follow",)) -> list[Path]:
     """One PNG per (preset, encounter, scenario; ``scenarios`` have a ``name``): RMSE per
-    controller over its completed flights, a panel per sea level."""
+    controller (and height mode) over its completed flights, a panel per sea level, the
+    level-flight baseline (``level_flight_rmse_m`` of the same flights) first."""
+    cases = [(c, m) for c in controllers for m in height_modes]
     written = []
     for sc in scenarios:
         for preset, encounter in conditions:
@@ -33,14 +40,20 @@ def draw_boxplots(rows: Sequence[Row], scenarios: Sequence[Any],
             fig, axes = plt.subplots(1, len(levels), figsize=(3.2 * len(levels) + 1, 4.2),
                                      sharey=True, squeeze=False)
             for ax, level in zip(axes[0], levels, strict=True):
-                data, labels = [], []
-                for c in controllers:
-                    v = [r["rmse_m"] for r in sel if r["sea_state"] == level
-                         and r["controller"] == c and r["outcome"] == Outcome.COMPLETED
-                         and r["rmse_m"] is not None and math.isfinite(r["rmse_m"])]
-                    n = sum(r["sea_state"] == level and r["controller"] == c for r in sel)
+                here = [r for r in sel if r["sea_state"] == level]
+                first = [r for r in here if (r["controller"], r.get("height_mode", "follow"))
+                         == cases[0]]
+                base = [r["level_flight_rmse_m"] for r in first
+                        if _finite(r.get("level_flight_rmse_m"))]
+                data, labels = [base if base else [math.nan]], [f"baseline\n{len(base)}"]
+                for c, m in cases:
+                    mine = [r for r in here
+                            if (r["controller"], r.get("height_mode", "follow")) == (c, m)]
+                    v = [r["rmse_m"] for r in mine
+                         if r["outcome"] == Outcome.COMPLETED and _finite(r["rmse_m"])]
                     data.append(v if v else [math.nan])
-                    labels.append(f"{c}\n{len(v)}/{n}")
+                    label = c if m == "follow" else f"{c}\n[{m}]"
+                    labels.append(f"{label}\n{len(v)}/{len(mine)}")
                 ax.boxplot(data, tick_labels=labels)
                 ax.set_yscale("log")
                 ax.set_title(f"sea level {level}")
