@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 GROUPS = {
-    "codec": ("wire.py", "tlog.py", "struct", "fastcrc", "mcrf4xx"),
+    "codec": ("wire.py", "_codec.py", "tlog.py", "struct"),
     "physics": ("airframe.py", "plant.py:", "altimeter.py"),
     "waves": ("waves.py", "numpy"),
     "control": ("control.py", "reference.py", "vehicle.py", "params.py"),

@@ -28,14 +28,18 @@ from __future__ import annotations
 import hashlib
 import math
 import struct
+import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from fastcrc import crc16
 from numba import njit
+from numpy.typing import NDArray
 from pymavlink.dialects.v20 import common as mavlink
+
+from seaskim import _codec
 
 THRUST_FULL_SCALE_N = 800.0
 """controls[0] = 1.0 means this thrust (paper Table 2 upper bound)."""
@@ -166,27 +170,14 @@ def decode_actuators(w: ActuatorWire) -> tuple[float, float]:
 # ------------------------------------------------------------------------------------------
 # MAVLink 2 framing for the three plant-link messages.
 
-_STX = 0xFD
-_HEADER = struct.Struct("<BBBBBBBHB")  # stx len incompat compat seq sys comp msgid(lo16, hi8)
-
-
-def _crc(header_and_payload: bytes, crc_extra: int) -> int:
-    return int(crc16.mcrf4xx(header_and_payload[1:] + bytes((crc_extra,)), 0xFFFF))
-
-
 def frame(msg_id: int, crc_extra: int, payload: bytes, seq: int, sysid: int, compid: int,
           signed_tail: bytes | None = None, signing: LinkSigning | None = None) -> bytes:
     """A MAVLink 2 frame around ``payload``; trailing zero bytes are truncated. With
     ``signing`` and ``signed_tail`` (link id + timestamp, :meth:`LinkSigning.next_tail`) the
     frame is signed (incompat flag 0x01, 13 more bytes)."""
-    n = len(payload)
-    while n > 1 and payload[n - 1] == 0:
-        n -= 1
     signed = signing is not None and signed_tail is not None
-    head = _HEADER.pack(_STX, n, 1 if signed else 0, 0, seq & 0xFF, sysid, compid,
-                        msg_id & 0xFFFF, msg_id >> 16)
-    body = head + payload[:n]
-    body += struct.pack("<H", _crc(body, crc_extra))
+    body = _codec.frame_bytes(msg_id, crc_extra, np.frombuffer(payload, np.uint8), seq, sysid,
+                              compid, signed).tobytes()
     if signing is not None and signed_tail is not None:
         return signing.sign(body, signed_tail)
     return body
@@ -257,49 +248,58 @@ _ODOM = mavlink.MAVLink_odometry_message
 _LPOS = mavlink.MAVLink_local_position_ned_message
 _HACT = mavlink.MAVLink_hil_actuator_controls_message
 _ODOM_S = struct.Struct(_ODOM.unpacker.format)
-_ODOM_RESET_COUNTER = 1 + 3 + 4 + 3 + 3 + 21 + 21 + 2  # flat index of reset_counter (58)
-_LPOS_S = struct.Struct(_LPOS.unpacker.format)
-_HACT_S = struct.Struct(_HACT.unpacker.format)
-_NAN21 = (math.nan,) + (0.0,) * 20
 _LOCAL_FRD = mavlink.MAV_FRAME_LOCAL_FRD
 _LIDAR = mavlink.MAV_ESTIMATOR_TYPE_LIDAR
 _LOCKSTEP = mavlink.HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP
 _MODE_HIL = mavlink.MAV_MODE_FLAG_HIL_ENABLED | mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+# the compiled codec's byte layouts are these messages' (checked in tests/test_wire.py)
+assert (_ODOM.id, _LPOS.id, _HACT.id) == _codec.KINDS
 
 
-# ODOMETRY wire order: time_usec, x, y, z, q[4], vx, vy, vz, rates[3], cov[21], cov[21],
-# frame_id, child_frame_id, reset_counter, estimator_type, quality. The covariances never
-# change, so the payload is packed as head + constant middle + tail (checked against the
-# full format in tests/test_wire.py).
-_ODOM_HEAD = struct.Struct("<Q13f")
-_ODOM_COV = struct.pack("<42f", *_NAN21, *_NAN21)
-_ODOM_TAIL = struct.Struct("<BBBBb")
-assert _ODOM_HEAD.size + len(_ODOM_COV) + _ODOM_TAIL.size == _ODOM_S.size
+def _stamp_halves(time_usec: int) -> tuple[int, int]:
+    """A uint64 stamp as (low, high) 32-bit halves (what the compiled packers take)."""
+    if not 0 <= time_usec < 1 << 64:
+        raise ValueError(f"time_usec must fit a uint64, got {time_usec}")
+    return time_usec & 0xFFFFFFFF, time_usec >> 32
+
+
+_local = threading.local()
+
+
+def _out_buffer() -> NDArray[np.uint8]:
+    """This thread's datagram buffer for the compiled encoders."""
+    buf = getattr(_local, "buf", None)
+    if buf is None:
+        buf = _local.buf = np.empty(_codec.DATAGRAM_BYTES, np.uint8)
+    return buf
 
 
 def encode_sensors(w: SensorWire, seq: int, sysid: int, compid: int,
                    signing: LinkSigning | None = None) -> bytes:
     """Plant side: one datagram (ODOMETRY + LOCAL_POSITION_NED) for a frame (signed when
     ``signing`` is given)."""
-    valid = math.isfinite(w.radar_z_m)
-    odom = (_ODOM_HEAD.pack(w.time_usec, w.x_m, 0.0, w.radar_z_m, w.q_w, 0.0, w.q_y, 0.0,
-                            w.vx_m_s, 0.0, w.radar_vz_m_s, 0.0, w.pitchspeed_rad_s, 0.0)
-            + _ODOM_COV + _ODOM_TAIL.pack(_LOCAL_FRD, _LOCAL_FRD, w.session & 0xFF, _LIDAR,
-                                          100 if valid else 0))
-    lpos = _LPOS_S.pack((w.time_usec // 1000) & 0xFFFFFFFF, w.x_m, 0.0, w.z_m, w.vx_m_s, 0.0,
-                        w.vz_m_s)
-    tail = signing.next_tail() if signing is not None else None
-    return (frame(_ODOM.id, _ODOM.crc_extra, odom, seq, sysid, compid, tail, signing)
-            + frame(_LPOS.id, _LPOS.crc_extra, lpos, seq + 1, sysid, compid, tail, signing))
+    out = _out_buffer()
+    lo, hi = _stamp_halves(w.time_usec)
+    a, b = _codec.sensor_datagram(out, lo, hi, w.radar_z_m, w.radar_vz_m_s, w.q_w, w.q_y,
+                                  w.pitchspeed_rad_s, w.x_m, w.z_m, w.vx_m_s, w.vz_m_s,
+                                  w.session, _LOCAL_FRD, _LIDAR, seq, sysid, compid,
+                                  signing is not None)
+    if signing is None:
+        return out[:b].tobytes()
+    tail = signing.next_tail()
+    return signing.sign(out[:a].tobytes(), tail) + signing.sign(out[a:b].tobytes(), tail)
 
 
 def encode_actuators(w: ActuatorWire, seq: int, sysid: int, compid: int,
                      signing: LinkSigning | None = None) -> bytes:
     """Autopilot side: one HIL_ACTUATOR_CONTROLS datagram (signed when ``signing`` is given)."""
-    controls = (w.throttle, w.elevator) + (0.0,) * 14
-    payload = _HACT_S.pack(w.time_usec, _LOCKSTEP, *controls, _MODE_HIL)
-    tail = signing.next_tail() if signing is not None else None
-    return frame(_HACT.id, _HACT.crc_extra, payload, seq, sysid, compid, tail, signing)
+    out = _out_buffer()
+    lo, hi = _stamp_halves(w.time_usec)
+    n = _codec.actuator_datagram(out, lo, hi, _LOCKSTEP, w.throttle, w.elevator, _MODE_HIL,
+                                 seq, sysid, compid, signing is not None)
+    if signing is None:
+        return out[:n].tobytes()
+    return signing.sign(out[:n].tobytes(), signing.next_tail())
 
 
 @dataclass
@@ -325,7 +325,51 @@ class LinkCounters:
                 + self.replay)
 
 
-_KNOWN = {m.id: m for m in (_ODOM, _LPOS, _HACT)}
+_COUNTER_FIELDS = ("frames_ok", "bad_crc", "malformed", "unknown_msg", "wrong_system",
+                   "empty", "unsigned")  # the order of _codec's C_* slots
+
+
+def _add_counts(counters: LinkCounters, values: Sequence[int]) -> None:
+    """Add the compiled scanner's counts (C_* order) to ``counters``."""
+    counters.frames_ok += values[0]
+    if any(values[1:]):
+        for name, v in zip(_COUNTER_FIELDS[1:], values[1:], strict=True):
+            setattr(counters, name, getattr(counters, name) + v)
+
+
+def _scan(data: bytes, counters: LinkCounters, accept_sysid: int | None,
+          signing: LinkSigning | None) -> tuple[NDArray[np.uint8], NDArray[np.int64]]:
+    """The datagram as bytes and its frames that pass (``_codec.scan_frames``; with
+    ``signing`` each signed frame's signature is checked here), every drop counted."""
+    buf = np.frombuffer(data, np.uint8)
+    counts = np.zeros(_codec.N_COUNTS, np.int64)
+    spans = _codec.scan_frames(buf, -1 if accept_sysid is None else accept_sysid,
+                               signing is not None, counts)
+    if signing is not None:
+        _check_signatures(data, spans, counts, signing, counters)
+    _add_counts(counters, counts.tolist())
+    return buf, spans
+
+
+def _check_signatures(data: bytes, spans: NDArray[np.int64], counts: NDArray[np.int64],
+                      signing: LinkSigning, counters: LinkCounters) -> None:
+    """Signing on: each pending frame's signature (then the system and length verdicts the
+    scanner left pending); a frame that passes becomes ACCEPTED."""
+    for row in spans:
+        start, total, status = int(row[_codec.S_START]), int(row[_codec.S_TOTAL]), int(
+            row[_codec.S_STATUS])
+        why = signing.check(data[start:start + total], data[start + 5], data[start + 6])
+        if why == "replay":
+            counters.replay += 1
+        elif why is not None:
+            counters.bad_signature += 1
+        elif status == _codec.PENDING_WRONG_SYSTEM:
+            counts[_codec.C_WRONG_SYSTEM] += 1
+        elif status == _codec.PENDING_MALFORMED:
+            counts[_codec.C_MALFORMED] += 1
+        else:
+            row[_codec.S_STATUS] = _codec.ACCEPTED
+            counts[_codec.C_OK] += 1
 
 
 def iter_frames(data: bytes, counters: LinkCounters, accept_sysid: int | None,
@@ -336,102 +380,37 @@ def iter_frames(data: bytes, counters: LinkCounters, accept_sysid: int | None,
     Garbage before or between frames is skipped up to the next start byte. With ``signing``
     only frames signed with its key (and not replayed) pass.
     """
-    out: list[tuple[int, bytes]] = []
-    i, n = 0, len(data)
-    if n == 0:
-        counters.empty += 1
-        return out
-    while i < n:
-        if data[i] != _STX:
-            j = data.find(bytes((_STX,)), i)
-            counters.malformed += 1
-            if j < 0:
-                break
-            i = j
-        if n - i < 12:
-            counters.malformed += 1
-            break
-        plen, incompat = data[i + 1], data[i + 2]
-        total = 12 + plen + (13 if incompat & 1 else 0)
-        if n - i < total:
-            counters.malformed += 1
-            break
-        msg_id = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
-        cls = _KNOWN.get(msg_id)
-        if cls is None:
-            counters.unknown_msg += 1
-            i += total
-            continue
-        body = data[i:i + 10 + plen]
-        crc = data[i + 10 + plen] | (data[i + 11 + plen] << 8)
-        if crc != _crc(body, cls.crc_extra):
-            counters.bad_crc += 1
-            i += 1  # resynchronise on the next start byte
-            continue
-        if signing is not None:
-            if not incompat & 1:
-                counters.unsigned += 1
-                i += total
-                continue
-            why = signing.check(data[i:i + total], data[i + 5], data[i + 6])
-            if why is not None:
-                if why == "replay":
-                    counters.replay += 1
-                else:
-                    counters.bad_signature += 1
-                i += total
-                continue
-        if accept_sysid is not None and data[i + 5] != accept_sysid:
-            counters.wrong_system += 1
-            i += total
-            continue
-        full = cls.unpacker.size
-        payload = body[10:]
-        if len(payload) > full:
-            counters.malformed += 1
-            i += total
-            continue
-        out.append((msg_id, payload + bytes(full - len(payload))))
-        counters.frames_ok += 1
-        i += total
+    _, spans = _scan(data, counters, accept_sysid, signing)
+    out = []
+    for kind, start, _total, plen, status in spans.tolist():
+        if status == _codec.ACCEPTED:
+            cls = _KINDS[kind]
+            payload = data[start + 10:start + 10 + plen]
+            out.append((cls.id, payload + bytes(cls.unpacker.size - plen)))
     return out
 
 
-# Physical ranges of the plant-link values (docs/protocol.md, "Validation"). A value outside
-# them (or NaN/inf where none is allowed) makes the datagram bad: counted out_of_range,
-# never decoded. The bounds are far outside any flight (the plant stops at V > 500 m/s) and
-# small enough that every telemetry field (int32 mm/cm, degE7, float32) can carry them.
-MAX_STAMP_US = 1 << 40
-"""Largest frame stamp accepted (~12.7 days of simulated time)."""
-MAX_ABS_POSITION_M = 5.0e6
-"""|x| (along track, m): 5000 km, so the telemetry latitude stays a latitude."""
-MAX_ABS_HEIGHT_M = 1.0e5
-"""|h|, |h_cal| (m)."""
-MAX_ABS_SPEED_M_S = 1.0e4
-"""|vx|, |vz|, |hdot| (m/s)."""
-MAX_ABS_RATE_RAD_S = 1.0e2
-"""|q| pitch rate (rad/s)."""
-MAX_ABS_CONTROL = 1.0e3
-"""|controls[0]|, |controls[1]| (normalised; the plant clips to its limits)."""
+_KINDS = (_ODOM, _LPOS, _HACT)
+
+
+# Physical ranges of the plant-link values (docs/protocol.md, "Validation"): in
+# seaskim._codec, the only copy (re-exported here). A value outside them (or NaN/inf where
+# none is allowed) makes the datagram bad: counted out_of_range, never decoded. The bounds
+# are far outside any flight (the plant stops at V > 500 m/s) and small enough that every
+# telemetry field (int32 mm/cm, degE7, float32) can carry them.
+MAX_STAMP_US = _codec.MAX_STAMP_US
+MAX_ABS_POSITION_M = _codec.MAX_ABS_POSITION_M
+MAX_ABS_HEIGHT_M = _codec.MAX_ABS_HEIGHT_M
+MAX_ABS_SPEED_M_S = _codec.MAX_ABS_SPEED_M_S
+MAX_ABS_RATE_RAD_S = _codec.MAX_ABS_RATE_RAD_S
+MAX_ABS_CONTROL = _codec.MAX_ABS_CONTROL
 
 
 def sensors_in_range(w: SensorWire) -> bool:
     """True if every value of ``w`` is finite and inside its physical range; the radar
     values (z, vz) may also be NaN (no return: a dropout), never inf."""
-    if not (0 <= w.time_usec <= MAX_STAMP_US):
-        return False
-    rz, rvz = w.radar_z_m, w.radar_vz_m_s
-    if rz == rz and not -MAX_ABS_HEIGHT_M <= rz <= MAX_ABS_HEIGHT_M:  # NaN != NaN: a dropout
-        return False
-    if rvz == rvz and not -MAX_ABS_SPEED_M_S <= rvz <= MAX_ABS_SPEED_M_S:
-        return False
-    return (-1.0 <= w.q_w <= 1.0 and -1.0 <= w.q_y <= 1.0
-            and -MAX_ABS_RATE_RAD_S <= w.pitchspeed_rad_s <= MAX_ABS_RATE_RAD_S
-            and -MAX_ABS_POSITION_M <= w.x_m <= MAX_ABS_POSITION_M
-            and -MAX_ABS_HEIGHT_M <= w.z_m <= MAX_ABS_HEIGHT_M
-            and -MAX_ABS_SPEED_M_S <= w.vx_m_s <= MAX_ABS_SPEED_M_S
-            and -MAX_ABS_SPEED_M_S <= w.vz_m_s <= MAX_ABS_SPEED_M_S
-            and (w.q_w != 0.0 or w.q_y != 0.0))  # comparisons are False for NaN
+    return bool(_codec.sensors_ok(w.time_usec, w.radar_z_m, w.radar_vz_m_s, w.q_w, w.q_y,
+                                  w.pitchspeed_rad_s, w.x_m, w.z_m, w.vx_m_s, w.vz_m_s))
 
 
 def decode_sensor_datagram(data: bytes, counters: LinkCounters,
@@ -439,21 +418,21 @@ def decode_sensor_datagram(data: bytes, counters: LinkCounters,
                            signing: LinkSigning | None = None) -> SensorWire | None:
     """Autopilot side: a datagram -> SensorWire, or None unless both messages of one stamp
     arrived intact with every value in range (:func:`sensors_in_range`)."""
-    odom = lpos = None
-    for msg_id, payload in iter_frames(data, counters, accept_sysid, signing):
-        if msg_id == _ODOM.id:
-            odom = _ODOM_S.unpack(payload)
-        elif msg_id == _LPOS.id:
-            lpos = _LPOS_S.unpack(payload)
-    if odom is None or lpos is None or (odom[0] // 1000) & 0xFFFFFFFF != lpos[0]:
+    if signing is None:  # one compiled call
+        r = _codec.decode_sensor_bytes(data, -1 if accept_sysid is None else accept_sysid)
+        verdict, v = r[0], r[1:12]
+        _add_counts(counters, r[12:])
+    else:
+        buf, spans = _scan(data, counters, accept_sysid, signing)
+        out = np.full(11, np.nan)
+        verdict = _codec.sensor_values(buf, spans, out)
+        v = tuple(out.tolist())
+    if verdict == _codec.SENSOR_NONE:
         return None
-    # odom is flat: time, x y z, q[4], vx vy vz, rates[3], covariances[21 + 21], frame ids, ...
-    w = SensorWire(odom[0], odom[3], odom[10], odom[4], odom[6], odom[12], odom[1], lpos[3],
-                   odom[8], lpos[6], odom[_ODOM_RESET_COUNTER])
-    if not sensors_in_range(w):
+    if verdict == _codec.SENSOR_OUT_OF_RANGE:
         counters.out_of_range += 1
         return None
-    return w
+    return SensorWire(int(v[0]), *v[1:10], int(v[10]))
 
 
 def decode_actuator_datagram(data: bytes, counters: LinkCounters,
@@ -461,13 +440,16 @@ def decode_actuator_datagram(data: bytes, counters: LinkCounters,
                              signing: LinkSigning | None = None) -> ActuatorWire | None:
     """Plant side: a datagram -> the last HIL_ACTUATOR_CONTROLS in it whose controls are
     finite and within MAX_ABS_CONTROL, or None."""
-    result = None
-    for msg_id, payload in iter_frames(data, counters, accept_sysid, signing):
-        if msg_id == _HACT.id:
-            v = _HACT_S.unpack(payload)
-            if (v[0] <= MAX_STAMP_US and -MAX_ABS_CONTROL <= v[2] <= MAX_ABS_CONTROL
-                    and -MAX_ABS_CONTROL <= v[3] <= MAX_ABS_CONTROL):
-                result = ActuatorWire(v[0], v[2], v[3])
-            else:
-                counters.out_of_range += 1
-    return result
+    if signing is None:  # one compiled call
+        r = _codec.decode_actuator_bytes(data, -1 if accept_sysid is None else accept_sysid)
+        found, bad, t, c0, c1 = r[:5]
+        _add_counts(counters, r[5:])
+    else:
+        buf, spans = _scan(data, counters, accept_sysid, signing)
+        out = np.zeros(3)
+        found, bad = _codec.actuator_values(buf, spans, out)
+        t, c0, c1 = out.tolist()
+    counters.out_of_range += bad
+    if not found:
+        return None
+    return ActuatorWire(int(t), c0, c1)

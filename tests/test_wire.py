@@ -334,3 +334,25 @@ def test_frame_period_is_whole_microseconds(rate_hz: float, period_us: int) -> N
 def test_frame_period_refuses_rates_without_a_whole_microsecond_period(rate_hz: float) -> None:
     with pytest.raises(ValueError, match="frame rate"):
         wire.frame_period_us(rate_hz)
+
+
+def test_compiled_codec_constants_and_crc_match_pymavlink() -> None:
+    """The compiled codec's ids, CRC extras and lengths are pymavlink's generated ones, and
+    its CRC is pymavlink's x25crc (an independent implementation) on random bytes."""
+    import numpy as np
+    from pymavlink.generator.mavcrc import x25crc
+
+    from seaskim import _codec
+
+    classes = (mavlink.MAVLink_odometry_message, mavlink.MAVLink_local_position_ned_message,
+               mavlink.MAVLink_hil_actuator_controls_message)
+    assert _codec.KINDS == tuple(c.id for c in classes)
+    assert _codec._CRC_EXTRA == tuple(c.crc_extra for c in classes)
+    assert _codec._FULL_LEN == tuple(c.unpacker.size for c in classes)
+    rng = np.random.default_rng(0)
+    for n in (0, 1, 9, 100, 300):
+        data = rng.integers(0, 256, n, dtype=np.uint8)
+        extra = int(rng.integers(0, 256))
+        ref = x25crc(bytes(data))
+        ref.accumulate(bytes((extra,)))
+        assert _codec.crc_x25(data, 0, n, extra) == ref.crc
