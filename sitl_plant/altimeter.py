@@ -1,11 +1,13 @@
-"""Radar altimeter: height above the local sea surface (spec section 3, paper Eq. 8)."""
+"""Radar altimeter options: height above the local sea surface (spec section 3, paper Eq. 8).
+
+The reading itself (Eq. 8 and these errors, latency included) is per-frame maths, compiled
+once in sitl_plant/_core.py (``radar_reading``, ``plant_measure``).
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-
-import numpy as np
 
 
 @dataclass(frozen=True)
@@ -47,28 +49,3 @@ class AltimeterParams:
     def ideal(self) -> bool:
         return (self.noise_std_m == 0.0 and self.rate_noise_std_m_s == 0.0
                 and self.bias_m == 0.0 and self.dropout_prob == 0.0)
-
-
-_NO_RETURN = (math.nan, math.nan)
-
-
-def radar_reading(p: AltimeterParams, h_cal_m: float, vertical_speed_m_s: float, eta_m: float,
-                  eta_dot_m_s: float, rng: np.random.Generator | None) -> tuple[float, float]:
-    """Radar height (m) and rate (m/s) above the local surface; (NaN, NaN) when no return.
-
-    h = h_cal - eta, hdot = V sin(gamma) - eta_dot (Eq. 8), plus the configured errors.
-    ``rng=None`` (or ``p.ideal``) is the ideal sensor: Eq. 8 and the range limit only (the
-    plant's hot path).
-    """
-    h = h_cal_m - eta_m
-    hdot = vertical_speed_m_s - eta_dot_m_s
-    if rng is None or p.ideal:
-        return (h, hdot) if h <= p.max_range_m else _NO_RETURN
-    if p.dropout_prob > 0.0 and rng.random() < p.dropout_prob:
-        return _NO_RETURN
-    h += p.bias_m + (p.noise_std_m * float(rng.standard_normal()) if p.noise_std_m else 0.0)
-    if p.rate_noise_std_m_s:
-        hdot += p.rate_noise_std_m_s * float(rng.standard_normal())
-    if h > p.max_range_m:
-        return _NO_RETURN
-    return h, hdot

@@ -2,31 +2,25 @@
 
 A *frame* is one sensor sample / actuator reply (the control rate, default 100 Hz); each frame
 integrates ``physics_rate_hz / sensor_rate_hz`` RK4 sub-steps with the actuators held.
-No I/O here: the SITL process and the in-process runner both drive this class.
+No I/O here: the SITL process and the in-process runner both drive this class. The per-frame
+maths is compiled, once, in sitl_plant/_core.py; :class:`Plant` configures it and wraps it,
+and :meth:`Plant.core_arrays` hands its arrays to compiled callers.
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass, field
 from typing import Literal, NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
-from seaskim.airframe import (
-    G_M_S2,
-    AirframeParams,
-    State,
-    Trim,
-    lift_drag_kernel,
-    rk4_kernel,
-    state_derivative,
-    trim_level,
-)
-from seaskim.envelope import EnvelopeLimits, EnvelopeMonitor
-from sitl_plant.altimeter import AltimeterParams, radar_reading
-from sitl_plant.footprint import airy_table, surface_kernel
+from seaskim.airframe import G_M_S2, AirframeParams, State, Trim, trim_level
+from seaskim.envelope import EnvelopeLimits
+from sitl_plant import _core
+from sitl_plant.altimeter import AltimeterParams
+from sitl_plant.footprint import airy_table
 from sitl_plant.ins import InsParams
 from sitl_plant.waves import ENCOUNTERS, Encounter, SeaState, WaveField, synthesize
 
@@ -141,52 +135,134 @@ class Truth(NamedTuple):
     """Envelope excursion bits of this frame (seaskim.envelope; 0 = inside)."""
 
 
+class CoreArrays(NamedTuple):
+    """What the compiled functions of sitl_plant/_core.py take, on a plant's very state (see
+    that module's doc for the layouts). ``fixed`` covers the frames ``ensure_frames`` made."""
+
+    P: NDArray[np.float64]
+    st: NDArray[np.float64]
+    waves: NDArray[np.float64]
+    airy: NDArray[np.float64]
+    fixed: NDArray[np.float64]
+    rng_sensors: np.random.Generator
+    rng_ins: np.random.Generator
+
+
+def _core_config(c: PlantConfig, trim: Trim, waves: WaveField) -> NDArray[np.float64]:
+    """The ``P`` array of sitl_plant/_core.py for a configuration."""
+    alt, ins, env, a = c.altimeter, c.ins, c.envelope, c.airframe
+    P = np.zeros(_core.P_SIZE)
+    P[_core.P_K:_core.P_K + 12] = a.kernel_constants
+    P[_core.P_NSUB] = c.substeps
+    P[_core.P_SUB_DT] = c.frame_dt_s / c.substeps
+    P[_core.P_FRAME_DT] = c.frame_dt_s
+    P[_core.P_WEIGHT] = a.mass_kg * G_M_S2
+    P[_core.P_T_MIN], P[_core.P_T_MAX], P[_core.P_DE_MAX] = (a.thrust_min_n, a.thrust_max_n,
+                                                             a.elevator_max_rad)
+    P[_core.P_R_IDEAL] = alt.ideal
+    P[_core.P_R_NOISE], P[_core.P_R_RATE_NOISE] = alt.noise_std_m, alt.rate_noise_std_m_s
+    P[_core.P_R_BIAS], P[_core.P_R_DROPOUT] = alt.bias_m, alt.dropout_prob
+    P[_core.P_R_RANGE] = alt.max_range_m
+    P[_core.P_R_LATENCY] = c.radar_latency_frames
+    P[_core.P_BEAM] = alt.beam_rad > 0.0
+    tan_half = math.tan(0.5 * alt.beam_rad)
+    P[_core.P_TAN_HALF], P[_core.P_R_MAX] = tan_half, alt.max_range_m * tan_half
+    P[_core.P_I_IDEAL] = ins.ideal
+    P[_core.P_I_H_NOISE], P[_core.P_I_VZ_NOISE] = ins.h_noise_std_m, ins.vz_noise_std_m_s
+    P[_core.P_I_DRIFT] = ins.h_bias_drift_m_sqrt_s
+    P[_core.P_SQRT_DT] = math.sqrt(c.frame_dt_s)
+    P[_core.P_A_MIN:_core.P_L_MAX + 1] = (env.alpha_min_rad, env.alpha_max_rad, env.v_min_m_s,
+                                          env.v_max_m_s, env.load_min, env.load_max)
+    P[_core.P_HOLD] = env.stall_hold_s / c.frame_dt_s
+    P[_core.P_FIXED] = c.encounter == "fixed"
+    P[_core.P_KAPPA] = waves.kappa
+    P[_core.P_V0], P[_core.P_H0] = c.cruise_speed_m_s, c.initial_height_m
+    P[_core.P_SURFACE] = c.initial_height_above == "surface"
+    P[_core.P_THETA0], P[_core.P_T0], P[_core.P_DE0] = (trim.theta_rad, trim.thrust_n,
+                                                        trim.elevator_rad)
+    return P
+
+
 class Plant:
-    """Airframe, sea and altimeter stepping in frames (see module doc)."""
+    """Airframe, sea and altimeter stepping in frames (see module doc): thin wrappers over the
+    compiled functions of sitl_plant/_core.py, which hold all the per-frame maths."""
 
     def __init__(self, config: PlantConfig) -> None:
         self.config = config
         streams = random_streams(config.seed)
         self.waves: WaveField = synthesize(config.sea, streams.waves, config.n_wave_components,
                                            config.encounter, f_hi_over_fp=config.wave_cutoff_fp)
-        self._sensor_rng, self._ins_rng = streams.sensors, streams.ins
         self.trim: Trim = trim_level(config.airframe, config.cruise_speed_m_s)
-        alt = self._altimeter = config.altimeter
-        self._radar_rng = None if alt.ideal else self._sensor_rng  # None: ideal
-        self._radar_delayed = config.radar_latency_frames > 0
-        self._k = config.airframe.kernel_constants
-        self._fixed_point = config.encounter == "fixed"
-        self._tan_half_beam = math.tan(0.5 * alt.beam_rad)
-        self._r_max_m = alt.max_range_m * self._tan_half_beam  # the footprint within range
-        if alt.beam_rad > 0.0:
-            self._airy = airy_table(float(self.waves.wavenumber_rad_m.max()) * self._r_max_m)
-        self._weight_n = config.airframe.mass_kg * G_M_S2
-        self._ins_ideal = config.ins.ideal
-        self._ins_drift = config.ins.h_bias_drift_m_sqrt_s
-        self._substep_range = range(config.substeps)
-        self._substep_dt_s = config.frame_dt_s / config.substeps
+        alt = config.altimeter
+        self._P = _core_config(config, self.trim, self.waves)
+        self._st = np.zeros(_core.state_size(config.radar_latency_frames))
+        self._waves = self.waves.components()
+        if alt.beam_rad > 0.0:  # the table covers max(k) r within range
+            r_max_m = alt.max_range_m * math.tan(0.5 * alt.beam_rad)
+            self._airy = airy_table(float(self.waves.wavenumber_rad_m.max()) * r_max_m)
+        else:
+            self._airy = np.zeros((2, 4))
+        self._fixed_point = config.encounter == "fixed" and alt.beam_rad == 0.0
+        self._fixed_buf = np.zeros((0, 3))
+        self._fixed_rows = 0
+        self._out_m = np.zeros(_core.M_SIZE)
+        self._out_t = np.zeros(_core.T_SIZE)
+        self._rng_sensors, self._rng_ins = streams.sensors, streams.ins
+        self._core = _core.make_core(self._P, self._st, self._waves, self._airy,
+                                     self._fixed_buf[:0], self._rng_sensors, self._rng_ins,
+                                     self._out_m, self._out_t)
         self.reset()
+
+    def ensure_frames(self, n: int) -> None:
+        """Precompute the fixed-point encounter's wave for frames 0..n-1 (whole 1024-frame
+        ``WaveField.fixed_block`` chunks; a no-op for moving encounters or a beam > 0)."""
+        if not self._fixed_point or n <= self._fixed_rows:
+            return
+        rows = -(-n // _FIXED_CHUNK) * _FIXED_CHUNK
+        if rows > self._fixed_buf.shape[0]:  # grow by doubling (the SITL flies unbounded)
+            buf = np.zeros((max(rows, 2 * self._fixed_buf.shape[0]), 3))
+            buf[:self._fixed_rows] = self._fixed_buf[:self._fixed_rows]
+            self._fixed_buf = buf
+        dt = self.config.frame_dt_s
+        for base in range(self._fixed_rows, rows, _FIXED_CHUNK):
+            block = self.waves.fixed_block(base * dt, dt, _FIXED_CHUNK)
+            for col in range(3):
+                self._fixed_buf[base:base + _FIXED_CHUNK, col] = block[col]
+        self._fixed_rows = rows
+        _core.core_set_fixed(self._core, self._fixed_buf[:rows])
+
+    def core_arrays(self) -> CoreArrays:
+        """The arrays and Generators the compiled functions take, shared with this plant (a
+        whole-flight runner calls ``ensure_frames(n_frames + 1)`` first: ``fixed`` is replaced
+        when it grows)."""
+        return CoreArrays(self._P, self._st, self._waves, self._airy,
+                          self._fixed_buf[:self._fixed_rows], self._rng_sensors, self._rng_ins)
 
     def reset(self) -> None:
         """Back to frame 0: trimmed level flight at the initial height."""
-        c = self.config
-        self.frame = 0
-        self.state = State(0.0, c.initial_height_m, c.cruise_speed_m_s, 0.0,
-                           self.trim.theta_rad, 0.0)
-        self.thrust_n = self.trim.thrust_n
-        self.elevator_rad = self.trim.elevator_rad
-        self._fixed_base = -1
-        self._fixed: list[tuple[float, float, float]] | None = None
-        self._wave_now = self._wave_at_frame()
-        if c.initial_height_above == "surface":  # h(0) = initial height (radar), see docs
-            self.state = self.state._replace(h_cal_m=c.initial_height_m + self._wave_now[0])
-            if c.altimeter.beam_rad > 0.0:  # the footprint's radius moved with h_cal
-                self._wave_now = self._wave_at_frame()
-        self._radar_history: deque[tuple[float, float]] = deque(maxlen=c.radar_latency_frames + 1)
-        self._measured_frame = -1
-        self._ins_bias_m = 0.0
-        self.envelope = EnvelopeMonitor(c.envelope, c.frame_dt_s)
-        self._envelope_now = self._envelope_step()
+        self.ensure_frames(1)
+        _core.plant_init(self._P, self._st, self._waves, self._airy,
+                         self._fixed_buf[:self._fixed_rows])
+
+    @property
+    def frame(self) -> int:
+        return int(self._st[_core.S_FRAME])
+
+    @property
+    def state(self) -> State:
+        return State._make(self._st[_core.S_X:_core.S_Q + 1].tolist())
+
+    @state.setter
+    def state(self, s: State) -> None:
+        self._st[_core.S_X:_core.S_Q + 1] = s
+
+    @property
+    def thrust_n(self) -> float:
+        return float(self._st[_core.S_THRUST])
+
+    @property
+    def elevator_rad(self) -> float:
+        return float(self._st[_core.S_ELEV])
 
     @property
     def t_s(self) -> float:
@@ -197,120 +273,24 @@ class Plant:
 
         Non-finite commands are refused (the previous values are kept).
         """
-        if not (math.isfinite(thrust_n) and math.isfinite(elevator_rad)):
-            return self.thrust_n, self.elevator_rad
-        a = self.config.airframe
-        self.thrust_n = min(max(thrust_n, a.thrust_min_n), a.thrust_max_n)
-        self.elevator_rad = min(max(elevator_rad, -a.elevator_max_rad), a.elevator_max_rad)
-        return self.thrust_n, self.elevator_rad
+        return _core.plant_set_actuators(self._P, self._st, float(thrust_n),
+                                         float(elevator_rad))
 
     def advance(self) -> None:
         """Integrate one frame (``substeps`` RK4 steps) and move to the next frame."""
-        x0, x1, x2, x3, x4, x5 = self.state
-        thrust, elevator, dt, k = (self.thrust_n, self.elevator_rad, self._substep_dt_s,
-                                   self._k)
-        for _ in self._substep_range:  # airframe.rk4_step without its wrapper (hot path)
-            x0, x1, x2, x3, x4, x5 = rk4_kernel(x0, x1, x2, x3, x4, x5, thrust, elevator, dt, k)
-        self.state = State(x0, x1, x2, x3, x4, x5)
-        self.frame += 1
-        self._wave_now = self._wave_at_frame()
-        self._envelope_now = self._envelope_step()
-        drift = self._ins_drift
-        if drift:
-            self._ins_bias_m += (drift * math.sqrt(self.config.frame_dt_s)
-                                 * float(self._ins_rng.standard_normal()))
-
-    def _envelope_step(self) -> tuple[float, int]:
-        """Load factor and envelope bits of the current frame (fed to the stall timer)."""
-        s = self.state
-        v, alpha, k = s.v_m_s, s.theta_rad - s.gamma_rad, self._k
-        load = lift_drag_kernel(k[0] * (v * v), alpha, k)[0] / self._weight_n  # k[0]: rho S / 2
-        return load, self.envelope.step(alpha, v, load)
+        if self._fixed_point:
+            self.ensure_frames(int(self._st[_core.S_FRAME]) + 2)
+        _core.core_advance(self._core)
 
     @property
     def stalled(self) -> bool:
         """True once alpha above or V below its limit held longer than the stall time."""
-        return self.envelope.stalled
-
-    def _wave_at_frame(self) -> tuple[float, float, float]:
-        """Point surface under the aircraft at this frame; sets the radar-seen one too."""
-        if self._altimeter.beam_rad > 0.0:
-            return self._footprint_wave()
-        self._radar_wave = wave = self._point_wave()
-        return wave
-
-    def _point_wave(self) -> tuple[float, float, float]:
-        if self._fixed_point:
-            base = (self.frame // _FIXED_CHUNK) * _FIXED_CHUNK
-            if base != self._fixed_base or self._fixed is None:
-                dt = self.config.frame_dt_s
-                eta, eta_dot, eta_ddot = self.waves.fixed_block(base * dt, dt, _FIXED_CHUNK)
-                self._fixed = list(zip(eta.tolist(), eta_dot.tolist(), eta_ddot.tolist(),
-                                       strict=True))  # Python floats: cheap to index
-                self._fixed_base = base
-            return self._fixed[self.frame - base]
-        s = self.state
-        der = state_derivative(self.config.airframe, s, self.thrust_n, self.elevator_rad)
-        cg, sg = math.cos(s.gamma_rad), math.sin(s.gamma_rad)
-        xdot = s.v_m_s * cg
-        xddot = der[2] * cg - s.v_m_s * sg * der[3]
-        return self.waves.at(self.t_s, s.x_m, xdot, xddot)
-
-    def _footprint_wave(self) -> tuple[float, float, float]:
-        """Point and footprint surfaces along the path (sitl_plant/footprint.py): the disk's
-        radius r = h_cal tan(beta/2) moves with the height above mean sea level."""
-        s = self.state
-        d = state_derivative(self.config.airframe, s, self.thrust_n, self.elevator_rad)
-        cg, sg = math.cos(s.gamma_rad), math.sin(s.gamma_rad)
-        vdot_sin = d[2] * sg + s.v_m_s * cg * d[3]  # d/dt (V sin(gamma))
-        tan_half = self._tan_half_beam
-        r = s.h_cal_m * tan_half
-        if 0.0 < r < self._r_max_m:
-            rdot, rddot = tan_half * s.v_m_s * sg, tan_half * vdot_sin
-        else:
-            r, rdot, rddot = min(max(r, 0.0), self._r_max_m), 0.0, 0.0
-        w = self.waves
-        e = surface_kernel(w.amplitude_m, w.omega_rad_s, w.phase_rad, w.wavenumber_rad_m,
-                           w.kappa, self.t_s, s.x_m, s.v_m_s * cg, d[2] * cg - s.v_m_s * sg * d[3],
-                           r, rdot, rddot, self._airy)
-        self._radar_wave = (e[3], e[4], e[5])
-        return e[0], e[1], e[2]
+        return bool(_core.stalled(self._st))
 
     def measure(self) -> Measurement:
-        """Sensor readings at the current frame (the radar sees ``_radar_wave``)."""
-        s = self.state
-        eta, eta_dot, _ = self._radar_wave
-        vz = s.v_m_s * math.sin(s.gamma_rad)
-        if self._radar_delayed:
-            h, hdot = self._delayed_radar(s.h_cal_m, vz, eta, eta_dot)
-        else:
-            h, hdot = radar_reading(self._altimeter, s.h_cal_m, vz, eta, eta_dot,
-                                    self._radar_rng)
-        h_cal, v, gamma = s.h_cal_m, s.v_m_s, s.gamma_rad
-        ins = self.config.ins
-        if not self._ins_ideal:
-            rng = self._ins_rng
-            h_cal += self._ins_bias_m + (ins.h_noise_std_m * float(rng.standard_normal())
-                                         if ins.h_noise_std_m else 0.0)
-            if ins.vz_noise_std_m_s:
-                vx = v * math.cos(gamma)
-                vz_meas = vz + ins.vz_noise_std_m_s * float(rng.standard_normal())
-                v, gamma = math.hypot(vx, vz_meas), math.atan2(vz_meas, vx)
-        return Measurement(self.frame * self.config.frame_dt_s, h, hdot, s.x_m, h_cal,
-                           v, gamma, s.theta_rad, s.q_rad_s)
-
-    def _delayed_radar(self, h_cal_m: float, vz_m_s: float, eta_m: float,
-                       eta_dot_m_s: float) -> tuple[float, float]:
-        """The configured radar (Eq. 8 plus its errors), read once per frame and reported
-        ``latency`` frames later (no return before the first one is old enough)."""
-        hist = self._radar_history
-        if self._measured_frame != self.frame:
-            hist.append(radar_reading(self._altimeter, h_cal_m, vz_m_s, eta_m, eta_dot_m_s,
-                                      self._radar_rng))
-            self._measured_frame = self.frame
-        if len(hist) < hist.maxlen:  # type: ignore[operator]
-            return math.nan, math.nan
-        return hist[0]
+        """Sensor readings at the current frame (the radar sees the footprint's surface)."""
+        _core.core_measure(self._core)
+        return Measurement._make(self._out_m.tolist())
 
     def truth(self) -> Truth:
         """Ground truth at the current frame.
@@ -319,22 +299,18 @@ class Plant:
         the surface the radar sees (Eq. 9: the disturbance in the radar-height channel; the
         same surface for a point radar).
         """
-        eta, eta_dot, eta_ddot = self._wave_now
-        s = self.state
-        return Truth(self.t_s, s.h_cal_m - eta, s.h_cal_m, eta, eta_dot, eta_ddot,
-                     -self._radar_wave[2],
-                     self.thrust_n, self.elevator_rad, self._radar_wave[0],
-                     *self._envelope_now)
+        _core.plant_truth(self._P, self._st, self._out_t)
+        out = self._out_t.tolist()
+        out[_core.T_MASK] = int(out[_core.T_MASK])
+        return Truth._make(out)
 
     @property
     def impacted(self) -> bool:
         """True once the aircraft is at or below the local surface (h <= 0)."""
-        return self.state.h_cal_m - self._wave_now[0] <= 0.0 or not math.isfinite(
-            self.state.h_cal_m)
+        return bool(_core.impacted(self._st))
 
     @property
     def diverged(self) -> bool:
         """True once the airspeed is not finite or outside (1, 500) m/s: the state has left
         the model's domain (the divergence rule, once)."""
-        v = self.state.v_m_s
-        return not (math.isfinite(v) and 1.0 < v < 500.0)
+        return bool(_core.diverged(self._st))

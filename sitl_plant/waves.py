@@ -7,8 +7,9 @@ The surface elevation at along-track position ``x`` and time ``t`` is
 with ``kappa = 0`` for the paper's fixed-point time series, ``+1`` for head seas (waves
 running against the aircraft, which flies towards +x) and ``-1`` for following seas.
 ``eta_dot`` and ``eta_ddot`` are analytic time derivatives along the aircraft's path.
-:meth:`WaveField.elevation` is the one implementation of this sum (for a point, a flight or a
-(t, x) grid); :meth:`WaveField.fixed_block` is the plant's fast evaluation of it at x = 0.
+The sum is compiled once, ``sitl_plant._core.wave_point`` (the plant's per-frame maths);
+:meth:`WaveField.elevation` evaluates it for a point, a flight or a (t, x) grid;
+:meth:`WaveField.fixed_block` is the plant's fast evaluation of it at x = 0 (phasors).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from seaskim.airframe import G_M_S2
+from sitl_plant import _core
 
 Preset = Literal["paper", "realistic"]
 Encounter = Literal["fixed", "head", "following"]
@@ -126,20 +128,6 @@ def jonswap_density(f_hz: NDArray[np.float64], sea: SeaState) -> NDArray[np.floa
     return alpha * _shape(f_hz, sea.fp_hz, sea.gamma, sea.sigma)
 
 
-def _column(v: ArrayLike) -> float | NDArray[np.float64]:
-    """A float as is; an array with a trailing axis for the wave components."""
-    return v if isinstance(v, float) else np.asarray(v, dtype=float)[..., None]
-
-
-def _dot(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """sum_i a[..., i] b[..., i]. A batch is a stack of (1, N) x (N, 1) products, which numpy
-    computes as the dot of two vectors, as ``a @ b`` does for one point: a row of a batch gets
-    the bits a single point gets (tests/test_waves.py checks it)."""
-    if a.ndim == 1 and b.ndim == 1:
-        return a @ b
-    return np.matmul(a[..., None, :], b[..., :, None])[..., 0, 0]
-
-
 @dataclass(frozen=True, eq=False)
 class WaveField:
     """A synthesized sea: component amplitudes (m), frequencies (rad/s), phases (rad)."""
@@ -159,39 +147,48 @@ class WaveField:
         """Deep-water dispersion k = w^2 / g."""
         return self.omega_rad_s**2 / G_M_S2
 
+    def components(self) -> NDArray[np.float64]:
+        """The components as the compiled wave sum takes them: rows amplitude (m), omega
+        (rad/s), phase (rad), wavenumber k (rad/m), kappa k (sitl_plant/_core.py ``W_*``)."""
+        comp = self.__dict__.get("_components")
+        if comp is None:
+            k = self.wavenumber_rad_m
+            comp = np.ascontiguousarray(np.stack(
+                [self.amplitude_m, self.omega_rad_s, self.phase_rad, k, self.kappa * k]),
+                dtype=np.float64)
+            self.__dict__["_components"] = comp
+        return comp
+
     def elevation(self, t_s: ArrayLike, x_m: ArrayLike = 0.0, xdot_m_s: ArrayLike = 0.0,
                   xddot_m_s2: ArrayLike = 0.0
                   ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """The wave sum, once: (eta, eta_dot, eta_ddot) seen at time ``t_s`` by a point at
-        ``x_m`` moving at ``xdot_m_s`` with acceleration ``xddot_m_s2`` (m, m/s, m/s^2).
+        """(eta, eta_dot, eta_ddot) seen at time ``t_s`` by a point at ``x_m`` moving at
+        ``xdot_m_s`` with acceleration ``xddot_m_s2`` (m, m/s, m/s^2): the compiled wave sum
+        (``sitl_plant._core.wave_point``, the one copy) at each point.
 
         eta = sum a_i cos(p_i), p_i = w_i t + kappa k_i x + phi_i, and along the path
         eta_dot = -sum a_i r_i sin(p_i), r_i = w_i + kappa k_i xdot,
         eta_ddot = -sum a_i r_i^2 cos(p_i) - kappa xddot sum a_i k_i sin(p_i) (see module doc).
         The arguments are scalars or arrays that broadcast together (e.g. times and positions
-        of a flight, or a (t, x) grid); the results have their broadcast shape (0-d for
-        scalars). For ``encounter="fixed"`` (kappa = 0) x and its derivatives do not enter.
+        of a flight, or a (t, x) grid); the results have their broadcast shape (numpy scalars
+        for scalars). For ``encounter="fixed"`` (kappa = 0) x and its derivatives do not enter.
         """
-        kappa, w, a = self.kappa, self.omega_rad_s, self.amplitude_m
-        kk = kappa * self.wavenumber_rad_m
-        phase = w * _column(t_s) + kk * _column(x_m) + self.phase_rad
-        rate = w + kk * _column(xdot_m_s)
-        ac = a * np.cos(phase)
-        as_ = a * np.sin(phase)
-        eta = ac.sum(axis=-1)
-        eta_dot = -_dot(as_, rate)
-        eta_ddot = -_dot(ac, rate * rate)
-        accel = kappa * (xddot_m_s2 if isinstance(xddot_m_s2, float)
-                         else np.asarray(xddot_m_s2, dtype=float))
-        if np.any(accel != 0.0) if isinstance(accel, np.ndarray) else accel != 0.0:
-            eta_ddot = eta_ddot - accel * _dot(as_, self.wavenumber_rad_m)
-        return eta, eta_dot, eta_ddot
+        t, x, xd, xdd = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64)
+                                              for v in (t_s, x_m, xdot_m_s, xddot_m_s2)))
+        shape = t.shape
+        out = np.empty((t.size, 3))
+        flat = [np.ascontiguousarray(v).reshape(-1) for v in (t, x, xd, xdd)]
+        _core.wave_points(self.components(), self.kappa, flat[0], flat[1], flat[2], flat[3],
+                          out)
+        if not shape:
+            return out[0, 0], out[0, 1], out[0, 2]
+        return (out[:, 0].reshape(shape), out[:, 1].reshape(shape), out[:, 2].reshape(shape))
 
     def at(self, t_s: float, x_m: float = 0.0, xdot_m_s: float = 0.0,
            xddot_m_s2: float = 0.0) -> tuple[float, float, float]:
         """:meth:`elevation` at one point, as floats (m, m/s, m/s^2)."""
-        eta, eta_dot, eta_ddot = self.elevation(t_s, x_m, xdot_m_s, xddot_m_s2)
-        return float(eta), float(eta_dot), float(eta_ddot)
+        return _core.wave_point(self.components(), self.kappa, float(t_s),
+                                float(x_m), float(xdot_m_s), float(xddot_m_s2))
 
     def fixed_series(self, t_s: NDArray[np.float64]
                      ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
