@@ -1,0 +1,127 @@
+"""The plant's compiled core (sitl_plant/_core.py): callable from other compiled code on the
+plant's own arrays, with the frames the Plant methods give; its bit-exact building blocks
+against numpy's and CPython's own results."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numba import njit
+
+from sitl_plant import _core
+from sitl_plant.altimeter import AltimeterParams
+from sitl_plant.ins import InsParams
+from sitl_plant.plant import Plant, PlantConfig
+from sitl_plant.waves import sea_state
+
+NOISY = dict(altimeter=AltimeterParams(noise_std_m=0.05, rate_noise_std_m_s=0.1, bias_m=0.02,
+                                       dropout_prob=0.05, latency_s=0.03),
+             ins=InsParams(0.02, 0.05, 0.001))
+CONFIGS = {
+    "paper-fixed-noisy": PlantConfig(seed=3, **NOISY),  # type: ignore[arg-type]
+    "head-beam40": PlantConfig(sea=sea_state(5, "realistic"), encounter="head", seed=1,
+                               altimeter=AltimeterParams(beam_rad=math.radians(40.0))),
+    "following-point-noisy": PlantConfig(sea=sea_state(7, "realistic"),
+                                         encounter="following", seed=2, **NOISY),  # type: ignore[arg-type]
+}
+N_FRAMES = 1500  # past one 1024-frame chunk of the fixed encounter
+
+
+def _command(k: int, thrust0: float, elevator0: float) -> tuple[float, float]:
+    return thrust0 + 40.0 * math.sin(0.013 * k), elevator0 - 0.02 * math.cos(0.007 * k)
+
+
+@njit
+def _fly_compiled(P, st, waves, airy, fixed, rng_sensors, rng_ins, n, thrust0, elevator0,
+                  rows):
+    """A runner in compiled code: the frames of the Plant methods, row by row."""
+    m = np.empty(_core.M_SIZE)
+    tr = np.empty(_core.T_SIZE)
+    for k in range(n):
+        _core.plant_measure(P, st, rng_sensors, rng_ins, m)
+        thrust = thrust0 + 40.0 * math.sin(0.013 * k)
+        elevator = elevator0 - 0.02 * math.cos(0.007 * k)
+        applied = _core.plant_set_actuators(P, st, thrust, elevator)
+        _core.plant_truth(P, st, tr)
+        rows[k, :_core.M_SIZE] = m
+        rows[k, _core.M_SIZE:_core.M_SIZE + _core.T_SIZE] = tr
+        rows[k, -3], rows[k, -2] = applied
+        rows[k, -1] = _core.plant_status(P, st)
+        _core.plant_advance(P, st, waves, airy, fixed, rng_ins)
+
+
+def _fly_methods(plant: Plant, n: int) -> np.ndarray:
+    rows = []
+    for k in range(n):
+        m = plant.measure()
+        applied = plant.set_actuators(*_command(k, plant.trim.thrust_n, plant.trim.elevator_rad))
+        tr = plant.truth()
+        status = (1 if plant.impacted else 2 if plant.diverged else 3 if plant.stalled else 0)
+        rows.append((*m, *tr, *applied, status))
+        plant.advance()
+    return np.array(rows, dtype=float)
+
+
+@pytest.mark.parametrize("name", list(CONFIGS))
+def test_compiled_runner_gives_the_plant_methods_frames(name: str) -> None:
+    """Given the same configuration, a compiled loop over the core's functions on
+    ``core_arrays()`` and the Plant methods give the same frames, bit for bit (NaN radar
+    returns included), and the compiled loop moved the plant's own state and Generators."""
+    cfg = CONFIGS[name]
+    want = _fly_methods(Plant(cfg), N_FRAMES)
+    plant = Plant(cfg)
+    plant.ensure_frames(N_FRAMES + 1)
+    a = plant.core_arrays()
+    rows = np.zeros((N_FRAMES, _core.M_SIZE + _core.T_SIZE + 3))
+    _fly_compiled(a.P, a.st, a.waves, a.airy, a.fixed, a.rng_sensors, a.rng_ins, N_FRAMES,
+                  plant.trim.thrust_n, plant.trim.elevator_rad, rows)
+    assert np.array_equal(rows, want, equal_nan=True)
+    if name.endswith("noisy"):
+        assert np.isnan(want[:, 1]).any() and np.isfinite(want[:, 1]).any()  # dropouts
+    assert plant.frame == N_FRAMES
+    # the same objects: the Plant method now continues the compiled flight
+    ref = Plant(cfg)
+    _fly_methods(ref, N_FRAMES)
+    assert plant.measure() == ref.measure() and plant.truth() == ref.truth()
+    assert plant.state == ref.state
+
+
+def test_fixed_table_is_the_phasor_block_chunk_by_chunk() -> None:
+    """``fixed`` holds WaveField.fixed_block of each 1024-frame chunk at its base time."""
+    plant = Plant(PlantConfig(seed=6))
+    plant.ensure_frames(2500)
+    fixed, w, dt = plant.core_arrays().fixed, plant.waves, plant.config.frame_dt_s
+    assert fixed.shape == (3072, 3)
+    for base in (0, 1024, 2048):
+        block = np.stack(w.fixed_block(base * dt, dt, 1024), axis=1)
+        assert np.array_equal(fixed[base:base + 1024], block)
+
+
+def test_a_frame_past_the_fixed_table_is_refused() -> None:
+    plant = Plant(PlantConfig())
+    a = plant.core_arrays()
+    a.st[_core.S_FRAME] = a.fixed.shape[0] - 1.0
+    with pytest.raises(IndexError, match="ensure_frames"):
+        _core.plant_advance(a.P, a.st, a.waves, a.airy, a.fixed, a.rng_ins)
+
+
+def test_hypot_is_cpythons() -> None:
+    """The INS speed's hypot gives math.hypot's bits (libm's hypot does not, ~0.2 %)."""
+    rng = np.random.default_rng(0)
+    vx = np.concatenate([rng.uniform(15.0, 35.0, 20000), rng.normal(0.0, 1e-3, 200),
+                         [0.0, 3.0, -0.0, 1e300, 1e-300]])
+    vz = np.concatenate([rng.normal(0.0, 3.0, 20000), rng.normal(0.0, 1e5, 200),
+                         [0.0, 4.0, -2.0, 1e300, 1e-300]])
+    for x, z in zip(vx.tolist(), vz.tolist(), strict=True):
+        assert _core._hypot(x, z) == math.hypot(x, z), (x, z)
+    assert _core._hypot(math.inf, math.nan) == math.inf
+    assert math.isnan(_core._hypot(1.0, math.nan))
+
+
+@pytest.mark.parametrize("n", [1, 7, 8, 9, 127, 128, 129, 200, 256, 333, 1000, 4097])
+def test_pairwise_sum_is_numpys(n: int) -> None:
+    a = np.random.default_rng(n).standard_normal(n) * 10.0 ** np.random.default_rng(1).uniform(
+        -3, 3, n)
+    assert _core._pairwise_sum(a, 0, n) == np.sum(a)
