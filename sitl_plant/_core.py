@@ -51,15 +51,65 @@ us a call), so the Python wrappers call :func:`core_measure` / :func:`core_advan
 from __future__ import annotations
 
 import math
+import os
+from typing import Any
 
 import numpy as np
 from numba import njit, types
+from numba.core import caching
 from numba.experimental import structref
 from numpy.typing import NDArray
 
+import seaskim._kernels
+import seaskim.envelope
+import sitl_plant.footprint
 from seaskim._kernels import derivative, lift_drag, rk4
 from seaskim.envelope import excursion_mask, stall_step
 from sitl_plant.footprint import surface_kernel
+
+
+def cache_depends_on(source_file: str, *dependencies: str) -> None:
+    """Make numba's cache of the functions in ``source_file`` stale when a dependency changes.
+
+    numba stamps a cached function with its own file's content only, but a compiled caller
+    has its callees from other modules built in: after an edit of, say, seaskim/_kernels.py,
+    the cached ``plant_advance`` would still integrate the old equations. This adds the
+    dependencies' contents to the stamp of every function of ``source_file`` (call it before
+    the ``@njit(cache=True)`` decorators run; a compiled runner in another module can do the
+    same with this module among its dependencies).
+    """
+    target = os.path.abspath(source_file)
+    deps = tuple(os.path.abspath(d) for d in dependencies)
+
+    def stamp(own: Any) -> tuple[Any, ...]:
+        hashes = []
+        for d in deps:
+            st = os.stat(d)
+            hashes.append(caching._hash_source_file(d, st.st_mtime, st.st_size))
+        return (own, *hashes)
+
+    def wrap(base: Any) -> Any:
+        class Locator(base):
+            def get_source_stamp(self) -> tuple[Any, ...]:
+                return stamp(super().get_source_stamp())
+
+            @classmethod
+            def from_function(cls, py_func: Any, py_file: str) -> Any:
+                if os.path.abspath(py_file) != target:
+                    return None
+                return super().from_function(py_func, py_file)
+
+        Locator.__name__ = Locator.__qualname__ = f"DependencyAware{base.__name__}"
+        return Locator
+
+    bases = (caching.UserProvidedCacheLocator, caching.InTreeCacheLocator,
+             caching.UserWideCacheLocator)
+    classes = caching.CacheImpl._locator_classes
+    classes[:0] = [wrap(b) for b in bases]
+
+
+cache_depends_on(__file__, seaskim._kernels.__file__, seaskim.envelope.__file__,
+                 sitl_plant.footprint.__file__)
 
 # --- P: the configuration -------------------------------------------------------------------
 P_K = 0  # P[0:12]: the airframe constants tuple of seaskim._kernels (its docstring)
@@ -152,6 +202,8 @@ def _pairwise_sum(a: NDArray[np.float64], lo: int, n: int) -> float:
 
     The recursion runs on an explicit stack: numba cannot cache recursive functions.
     """
+    if n <= _PW_BLOCK:
+        return _pairwise_block(a, lo, n)
     depth = 64
     f_lo = np.empty(depth, np.int64)
     f_n = np.empty(depth, np.int64)

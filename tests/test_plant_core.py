@@ -125,3 +125,18 @@ def test_pairwise_sum_is_numpys(n: int) -> None:
     a = np.random.default_rng(n).standard_normal(n) * 10.0 ** np.random.default_rng(1).uniform(
         -3, 3, n)
     assert _core._pairwise_sum(a, 0, n) == np.sum(a)
+
+
+def test_the_cache_stamp_covers_the_callees_modules() -> None:
+    """A cached core function is stale when a module it calls into changes (numba stamps a
+    function with its own file only; the callees are compiled into it)."""
+    import hashlib
+
+    import seaskim._kernels
+    import seaskim.envelope
+    import sitl_plant.footprint
+
+    stamp = _core.plant_advance._cache._impl.locator.get_source_stamp()  # type: ignore[attr-defined]
+    for mod in (_core, seaskim._kernels, seaskim.envelope, sitl_plant.footprint):
+        with open(mod.__file__, "rb") as f:  # type: ignore[arg-type]
+            assert hashlib.sha256(f.read()).digest() in stamp, mod.__name__
