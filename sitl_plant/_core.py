@@ -41,11 +41,17 @@ Signatures (all arrays float64, C-contiguous)::
 Bit-identity with the numpy code it replaces: the wave sum adds ``eta`` in numpy's pairwise
 order (:func:`_pairwise_sum`) and forms its rates with ``np.dot`` (BLAS, as numpy's ``@``);
 the INS speed uses CPython's ``math.hypot`` algorithm (:func:`_hypot`: libm's hypot differs
-in the last bit in ~0.2 % of cases).
+in the last bit in ~0.2 % of cases). ``np.dot`` in compiled code calls scipy's BLAS, numpy's
+``@`` numpy's: both OpenBLAS ddot kernels, which agree bit for bit on this machine
+(tests/test_plant_core.py, tests/test_waves.py and the golden traces check it).
 
 The Generator arguments are slow to pass from Python (numba unboxes each through ctypes, ~15-30
 us a call), so the Python wrappers call :func:`core_measure` / :func:`core_advance` on a
-:class:`PlantCore` struct that holds the arrays and the Generators, unboxed once.
+:class:`PlantCore` struct (:func:`make_core`) that holds the arrays and the Generators, unboxed
+once; compiled callers pass the arrays and Generators directly.
+
+numba's cache stamps a function with its own file only; :func:`cache_depends_on` makes this
+module's cache stale when a module whose functions it compiles in changes.
 """
 
 from __future__ import annotations
@@ -636,9 +642,3 @@ def core_measure(c: PlantCore) -> None:
 def core_advance(c: PlantCore) -> None:
     """:func:`plant_advance`."""
     plant_advance(c.P, c.state, c.waves, c.airy, c.fixed, c.rng_ins)
-
-
-@njit(cache=True)
-def core_truth(c: PlantCore) -> None:
-    """:func:`plant_truth` into ``c.out_t``."""
-    plant_truth(c.P, c.state, c.out_t)

@@ -140,3 +140,24 @@ def test_the_cache_stamp_covers_the_callees_modules() -> None:
     for mod in (_core, seaskim._kernels, seaskim.envelope, sitl_plant.footprint):
         with open(mod.__file__, "rb") as f:  # type: ignore[arg-type]
             assert hashlib.sha256(f.read()).digest() in stamp, mod.__name__
+
+
+@pytest.mark.parametrize("encounter", ["head", "following", "fixed"])
+@pytest.mark.parametrize("n", [128, 333])
+def test_wave_sum_has_numpys_bits(encounter: str, n: int) -> None:
+    """The compiled wave sum equals numpy's vectorised sum and BLAS dots (the code it
+    replaced, whose bits the golden traces hold) exactly, at random points of a path."""
+    from sitl_plant.waves import synthesize
+
+    w = synthesize(sea_state(6, "realistic"), np.random.default_rng(n), n, encounter)  # type: ignore[arg-type]
+    a, om, ph, k = w.amplitude_m, w.omega_rad_s, w.phase_rad, w.wavenumber_rad_m
+    kk = w.kappa * k
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        t, x, xd, xdd = rng.uniform(0, 700), rng.uniform(0, 2e4), rng.uniform(15, 35), rng.normal()
+        phase = om * t + kk * x + ph
+        rate = om + kk * xd
+        ac, as_ = a * np.cos(phase), a * np.sin(phase)
+        want = (ac.sum(), -(as_ @ rate), -(ac @ (rate * rate)) - w.kappa * xdd * (as_ @ k)
+                if w.kappa * xdd != 0.0 else -(ac @ (rate * rate)))
+        assert w.at(t, x, xd, xdd) == want
