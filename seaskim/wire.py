@@ -39,7 +39,12 @@ from numba import njit
 from numpy.typing import NDArray
 from pymavlink.dialects.v20 import common as mavlink
 
+import seaskim._kernels
 from seaskim import _codec
+from seaskim._jit import cache_depends_on
+from seaskim._kernels import hypot
+
+cache_depends_on(__file__, seaskim._kernels.__file__)
 
 THRUST_FULL_SCALE_N = 800.0
 """controls[0] = 1.0 means this thrust (paper Table 2 upper bound)."""
@@ -117,8 +122,9 @@ def decoded_values(time_usec: int, radar_z_m: float, radar_vz_m_s: float, q_w: f
                    vz_m_s: float
                    ) -> tuple[float, float, float, float, float, float, float, float, float]:
     """The autopilot side, once: wire values -> SI (t, h, hdot, V, gamma, theta, q, x, h_cal):
-    theta from the quaternion, V and gamma from the velocity."""
-    return (time_usec * 1e-6, -radar_z_m, -radar_vz_m_s, math.hypot(vx_m_s, vz_m_s),
+    theta from the quaternion, V and gamma from the velocity (V by CPython's hypot algorithm,
+    ``seaskim._kernels.hypot``, the bits of the Python decoder this replaced)."""
+    return (time_usec * 1e-6, -radar_z_m, -radar_vz_m_s, hypot(vx_m_s, vz_m_s),
             math.atan2(-vz_m_s, vx_m_s), 2.0 * math.atan2(q_y, q_w), pitchspeed_rad_s, x_m,
             -z_m)
 

@@ -40,10 +40,10 @@ Signatures (all arrays float64, C-contiguous)::
 
 Bit-identity with the numpy code it replaces: the wave sum adds ``eta`` in numpy's pairwise
 order (:func:`_pairwise_sum`) and forms its rates with ``np.dot`` (BLAS, as numpy's ``@``);
-the INS speed uses CPython's ``math.hypot`` algorithm (:func:`_hypot`: libm's hypot differs
-in the last bit in ~0.2 % of cases). ``np.dot`` in compiled code calls scipy's BLAS, numpy's
-``@`` numpy's: both OpenBLAS ddot kernels, which agree bit for bit on this machine
-(tests/test_plant_core.py, tests/test_waves.py and the golden traces check it).
+the INS speed uses CPython's ``math.hypot`` algorithm (``seaskim._kernels.hypot``: libm's
+hypot differs in the last bit in ~0.2 % of cases). ``np.dot`` in compiled code calls
+scipy's BLAS, numpy's ``@`` numpy's: both OpenBLAS ddot kernels, which agree bit for bit
+on this machine (tests/test_plant_core.py, tests/test_waves.py and the golden traces check it).
 
 The Generator arguments are slow to pass from Python (numba unboxes each through ctypes, ~15-30
 us a call), so the Python wrappers call :func:`core_measure` / :func:`core_advance` on a
@@ -57,62 +57,19 @@ module's cache stale when a module whose functions it compiles in changes.
 from __future__ import annotations
 
 import math
-import os
-from typing import Any
 
 import numpy as np
 from numba import njit, types
-from numba.core import caching
 from numba.experimental import structref
 from numpy.typing import NDArray
 
 import seaskim._kernels
 import seaskim.envelope
 import sitl_plant.footprint
-from seaskim._kernels import derivative, lift_drag, rk4
+from seaskim._jit import cache_depends_on
+from seaskim._kernels import derivative, hypot, lift_drag, rk4
 from seaskim.envelope import excursion_mask, stall_step
 from sitl_plant.footprint import surface_kernel
-
-
-def cache_depends_on(source_file: str, *dependencies: str) -> None:
-    """Make numba's cache of the functions in ``source_file`` stale when a dependency changes.
-
-    numba stamps a cached function with its own file's content only, but a compiled caller
-    has its callees from other modules built in: after an edit of, say, seaskim/_kernels.py,
-    the cached ``plant_advance`` would still integrate the old equations. This adds the
-    dependencies' contents to the stamp of every function of ``source_file`` (call it before
-    the ``@njit(cache=True)`` decorators run; a compiled runner in another module can do the
-    same with this module among its dependencies).
-    """
-    target = os.path.abspath(source_file)
-    deps = tuple(os.path.abspath(d) for d in dependencies)
-
-    def stamp(own: Any) -> tuple[Any, ...]:
-        hashes = []
-        for d in deps:
-            st = os.stat(d)
-            hashes.append(caching._hash_source_file(d, st.st_mtime, st.st_size))
-        return (own, *hashes)
-
-    def wrap(base: Any) -> Any:
-        class Locator(base):
-            def get_source_stamp(self) -> tuple[Any, ...]:
-                return stamp(super().get_source_stamp())
-
-            @classmethod
-            def from_function(cls, py_func: Any, py_file: str) -> Any:
-                if os.path.abspath(py_file) != target:
-                    return None
-                return super().from_function(py_func, py_file)
-
-        Locator.__name__ = Locator.__qualname__ = f"DependencyAware{base.__name__}"
-        return Locator
-
-    bases = (caching.UserProvidedCacheLocator, caching.InTreeCacheLocator,
-             caching.UserWideCacheLocator)
-    classes = caching.CacheImpl._locator_classes
-    classes[:0] = [wrap(b) for b in bases]
-
 
 cache_depends_on(__file__, seaskim._kernels.__file__, seaskim.envelope.__file__,
                  sitl_plant.footprint.__file__)
@@ -286,53 +243,6 @@ def wave_points(waves: NDArray[np.float64], kappa: float, t_s: NDArray[np.float6
 @njit(cache=True)
 def _kernel_constants(P: NDArray[np.float64]) -> tuple[float, ...]:
     return (P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11])
-
-
-@njit(cache=True)
-def _two_product(x: float, y: float) -> tuple[float, float]:
-    """x y = hi + lo exactly (Veltkamp-Dekker splitting; no fma)."""
-    p = x * y
-    t = 134217729.0 * x
-    xh = t - (t - x)
-    xl = x - xh
-    t = 134217729.0 * y
-    yh = t - (t - y)
-    yl = y - yh
-    return p, ((xh * yh - p) + xh * yl + xl * yh) + xl * yl
-
-
-@njit(cache=True)
-def _hypot(x: float, y: float) -> float:
-    """sqrt(x^2 + y^2) with CPython's ``math.hypot`` algorithm (``vector_norm``: scaled,
-    exact squares, compensated sum, one differential correction of the root), its bits."""
-    x = abs(x)
-    y = abs(y)
-    if math.isinf(x) or math.isinf(y):
-        return math.inf
-    if math.isnan(x) or math.isnan(y):
-        return math.nan
-    mx = y if y > x else x
-    if mx == 0.0:
-        return mx
-    e = math.frexp(mx)[1]
-    if e < -1023:  # subnormal inputs: never a flight's speed
-        return math.hypot(x, y)
-    scale = math.ldexp(1.0, -e)
-    csum, frac1, frac2 = 1.0, 0.0, 0.0
-    for v in (x, y):
-        hi, lo = _two_product(v * scale, v * scale)
-        s = csum + hi
-        frac2 += (csum - s) + hi
-        csum = s
-        frac1 += lo
-    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
-    hi, lo = _two_product(-h, h)
-    s = csum + hi
-    frac2 += (csum - s) + hi
-    csum = s
-    frac1 += lo
-    h += (csum - 1.0 + (frac1 + frac2)) / (2.0 * h)
-    return h / scale
 
 
 @njit(cache=True)
@@ -525,7 +435,7 @@ def plant_measure(P: NDArray[np.float64], st: NDArray[np.float64],
         if vz_noise != 0.0:
             vx = v * math.cos(gamma)
             vz_meas = vz + vz_noise * rng_ins.standard_normal()
-            v, gamma = _hypot(vx, vz_meas), math.atan2(vz_meas, vx)
+            v, gamma = hypot(vx, vz_meas), math.atan2(vz_meas, vx)
     out[M_T] = st[S_FRAME] * P[P_FRAME_DT]
     out[M_RADAR_H] = h
     out[M_RADAR_HDOT] = hdot

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from numba import njit
 
+from seaskim import _kernels
 from sitl_plant import _core
 from sitl_plant.altimeter import AltimeterParams
 from sitl_plant.ins import InsParams
@@ -115,9 +116,9 @@ def test_hypot_is_cpythons() -> None:
     vz = np.concatenate([rng.normal(0.0, 3.0, 20000), rng.normal(0.0, 1e5, 200),
                          [0.0, 4.0, -2.0, 1e300, 1e-300]])
     for x, z in zip(vx.tolist(), vz.tolist(), strict=True):
-        assert _core._hypot(x, z) == math.hypot(x, z), (x, z)
-    assert _core._hypot(math.inf, math.nan) == math.inf
-    assert math.isnan(_core._hypot(1.0, math.nan))
+        assert _kernels.hypot(x, z) == math.hypot(x, z), (x, z)
+    assert _kernels.hypot(math.inf, math.nan) == math.inf
+    assert math.isnan(_kernels.hypot(1.0, math.nan))
 
 
 @pytest.mark.parametrize("n", [1, 7, 8, 9, 127, 128, 129, 200, 256, 333, 1000, 4097])

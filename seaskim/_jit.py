@@ -1,0 +1,59 @@
+"""numba's compile cache, kept honest: :func:`cache_depends_on`.
+
+Every compiled module (``seaskim._kernels``, ``seaskim._codec``, ``seaskim.wire``,
+``sitl_plant._core``, ``autopilot.laws._core``, ``autopilot.reference``,
+``gcs_tools.flight.loop``) compiles with ``cache=True`` so that a flight never recompiles
+(the cache lives in each package's ``__pycache__``; ``NUMBA_CACHE_DIR`` moves it, e.g. in a
+read-only install). numba keys a cached function on its own file only, though a compiled
+caller has its callees from other modules built in: a module that calls into another calls
+:func:`cache_depends_on` before its ``@njit(cache=True)`` decorators run.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+from numba.core import caching
+
+
+def cache_depends_on(source_file: str, *dependencies: str) -> None:
+    """Make numba's cache of the functions in ``source_file`` stale when a dependency changes.
+
+    numba stamps a cached function with its own file's content only, but a compiled caller
+    has its callees from other modules built in: after an edit of, say, seaskim/_kernels.py,
+    the cached ``plant_advance`` would still integrate the old equations. This adds the
+    dependencies' contents to the stamp of every function of ``source_file`` (call it before
+    the ``@njit(cache=True)`` decorators run; a compiled runner in another module can do the
+    same with this module among its dependencies).
+    """
+    target = os.path.abspath(source_file)
+    deps = tuple(os.path.abspath(d) for d in dependencies)
+
+    def stamp(own: Any) -> tuple[Any, ...]:
+        hashes = []
+        for d in deps:
+            st = os.stat(d)
+            hashes.append(caching._hash_source_file(d, st.st_mtime, st.st_size))
+        return (own, *hashes)
+
+    def wrap(base: Any) -> Any:
+        class Locator(base):
+            def get_source_stamp(self) -> tuple[Any, ...]:
+                return stamp(super().get_source_stamp())
+
+            @classmethod
+            def from_function(cls, py_func: Any, py_file: str) -> Any:
+                if os.path.abspath(py_file) != target:
+                    return None
+                return super().from_function(py_func, py_file)
+
+        Locator.__name__ = Locator.__qualname__ = f"DependencyAware{base.__name__}"
+        return Locator
+
+    bases = (caching.UserProvidedCacheLocator, caching.InTreeCacheLocator,
+             caching.UserWideCacheLocator)
+    classes = caching.CacheImpl._locator_classes
+    classes[:0] = [wrap(b) for b in bases]
+
+
