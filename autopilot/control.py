@@ -20,6 +20,12 @@ Beyond the paper, height through attitude and speed through thrust (``autopilot/
 _attitude.py``, docs/paper-notes.md section 28): ``ndoab-lift``, ``bs-lift``, ``tecs``,
 ``pid-lift``.
 
+The per-step maths is compiled (``autopilot/laws/_core.py``: every law, the radar rule,
+the height modes, the sea estimator); this facade packs the parameters into the core's
+configuration array when one changes and turns its output array into ``(Command, Debug)``.
+``core_arrays()`` hands the very same arrays to a compiled runner that calls
+``_core.control_step`` itself.
+
 Pure computation on floats: parameters come from :class:`autopilot.params.ParamSet`; an
 accepted change takes effect at the next step.
 """
@@ -28,15 +34,16 @@ from __future__ import annotations
 
 import math
 
-from autopilot.laws import LAWS
+import numpy as np
+
+from autopilot.laws import LAWS, _core
 from autopilot.laws.base import (
     Command,
     Debug,
     Law,
     Limits,
-    Ndo,
     OperatingPoint,
-    RadarHold,
+    RadarCounts,
     SensorLike,
     Sensors,
     backstepping_u,
@@ -45,11 +52,16 @@ from autopilot.laws.base import (
 )
 from autopilot.params import ParamSet
 from autopilot.reference import RefPoint
-from autopilot.sea_estimator import SeaEstimator, SeaEstimatorParams
 from seaskim.airframe import AirframeParams, trim_level
 
 __all__ = ["Command", "Controller", "Debug", "SensorLike", "Sensors", "backstepping_u",
            "ndo_gain", "ndo_z_rate"]
+
+_control_step = _core.control_step
+_NAN = math.nan
+(_O_THRUST, _O_ELEVATOR, _O_SINGULAR, _O_RADAR_VALID, _O_HEIGHT_MODE, _O_N_EXTRA,
+ _O_EXTRA) = (_core.O_THRUST, _core.O_ELEVATOR, _core.O_SINGULAR, _core.O_RADAR_VALID,
+              _core.O_HEIGHT_MODE, _core.O_N_EXTRA, _core.O_EXTRA)
 
 
 class Controller:
@@ -62,9 +74,10 @@ class Controller:
     def __init__(self, params: ParamSet, model: AirframeParams | None = None) -> None:
         self.params = params
         self.model = model or AirframeParams()
-        self.radar = RadarHold()
-        self.ndo = Ndo()  # one observer state, shared by the laws that use it
-        self.sea = SeaEstimator()  # runs in modes mean and clearance only
+        self._g = np.full(_core.N_G, math.nan)
+        self._st = _core.control_state()
+        self._out = np.full(_core.N_OUT, math.nan)
+        self.radar = RadarCounts(self._st)
         self._laws: dict[str, Law] = {}
         self._trim_key: float | None = None
         self._params_version = -1
@@ -83,13 +96,17 @@ class Controller:
         """Names of the values in ``Debug.extra`` for the law flying now."""
         return self.law.debug_fields
 
+    def core_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(g, st, out) of the compiled core (``_core.control_step``), configured for the
+        current parameters: the arrays :meth:`update` itself uses (a runner that steps them
+        must call :meth:`core_arrays` again after a parameter change)."""
+        if self._params_version != self.params.version:
+            self._configure()
+        return self._g, self._st, self._out
+
     def reset(self) -> None:
         """Forget all internal state (observers, integrators, last valid radar sample)."""
-        self.radar.reset()
-        self.ndo.reset()
-        self.sea.reset()
-        for law in self._laws.values():
-            law.reset()
+        _core.control_reset(self._st)
 
     def _trim(self) -> tuple[float, float]:
         v0 = self.params["CRUISE_SPD"]  # trim is solved again only when V0 changes
@@ -100,7 +117,7 @@ class Controller:
         return self._theta_d, self._thrust_trim
 
     def _configure(self) -> None:
-        """Take the current parameter values (a parameter changed)."""
+        """Take the current parameter values (a parameter changed): re-pack ``g``."""
         p = dict(self.params)
         theta_d, thrust_trim = self._trim()
         op = OperatingPoint(theta_d, thrust_trim,
@@ -109,58 +126,38 @@ class Controller:
         name = self.params.controller
         law = self._laws.get(name)
         if law is None:
-            law = self._laws[name] = LAWS[name](self.model, self.ndo)
-        law.configure(p, op)
-        self._law, self._law_update = law, law.update
-        mode = int(p["HGT_MODE"])
-        if mode and not getattr(self, "_mode", 0):
-            self.sea.reset()  # entering mean/clearance: estimate this sea afresh
-        self._mode = mode
-        self._h_min, self._clr_k = p["H_MIN"], p["HGT_CLR_K"]
-        self._sea_params = SeaEstimatorParams(p["HGT_MEAN_TAU"], p["HGT_VAR_TAU"])
+            law = self._laws[name] = LAWS[name](self.model)
+        g, m = self._g, self.model
+        g.fill(math.nan)  # a slot the law does not write stays NaN
+        g[_core.G_LAW] = law.number
+        g[_core.G_MODE] = int(p["HGT_MODE"])
+        g[_core.G_THETA_D], g[_core.G_THRUST_TRIM] = op.theta_d_rad, op.thrust_trim_n
+        lim = op.limits
+        g[_core.G_THR_MIN], g[_core.G_THR_MAX] = lim.thrust_min_n, lim.thrust_max_n
+        g[_core.G_ELEV_MAX], g[_core.G_SIN_MIN] = lim.elevator_max_rad, op.sin_min
+        g[_core.G_MASS], g[_core.G_RHO], g[_core.G_AREA] = (m.mass_kg, m.air_density_kg_m3,
+                                                            m.wing_area_m2)
+        g[_core.G_CL0], g[_core.G_CLA] = m.cl0, m.cl_alpha
+        g[_core.G_H_MIN], g[_core.G_CLR_K] = p["H_MIN"], p["HGT_CLR_K"]
+        g[_core.G_MEAN_TAU], g[_core.G_VAR_TAU] = p["HGT_MEAN_TAU"], p["HGT_VAR_TAU"]
+        g[_core.G_K:_core.G_K + _core.N_K] = m.kernel_constants
+        law.configure(p, op, g)
+        _core.control_enter(g, self._st)  # first selection of a law, entry into a mode
+        self._law = law
         self._params_version = self.params.version
 
     def update(self, s: SensorLike, ref: RefPoint, dt_s: float) -> tuple[Command, Debug]:
         """One control step: command for the next ``dt_s`` seconds and the debug record."""
         if self._params_version != self.params.version:  # a parameter changed: re-read all
             self._configure()
-        h, hdot = s.h_m, s.hdot_m_s
-        valid = math.isfinite(h) and math.isfinite(hdot)  # the one radar validity rule
-        if self._mode:
-            return self._update_in_mode(s, h, hdot, valid, ref, dt_s)
-        if valid:
-            self.radar.last = (s.t_s, h, hdot)
-            return self._law_update(s, h, hdot, True, ref, dt_s)
-        h, hdot = self.radar.hold(s.t_s, ref)
-        return self._law_update(s, h, hdot, False, ref, dt_s)
-
-    def _update_in_mode(self, s: SensorLike, h: float, hdot: float, valid: bool,
-                        ref: RefPoint, dt_s: float) -> tuple[Command, Debug]:
-        """A step in mode mean or clearance (realistic-sea-skimming section 5): the law
-        tracks the height above the estimated mean surface, h_cal - eta_mean (rate
-        V sin(gamma) - eta_mean'), and in clearance mode h_d = max(h_cmd,
-        H_MIN + HGT_CLR_K Hs_est) (held: its rates are those of h_cmd or 0). Without an
-        inertial height (``s`` has no finite ``h_cal_m``) the step is flown in follow mode."""
-        h_cal = getattr(s, "h_cal_m", math.nan)
-        if not math.isfinite(h_cal):
-            if valid:
-                self.radar.last = (s.t_s, h, hdot)
-            else:
-                h, hdot = self.radar.hold(s.t_s, ref)
-            return self._law_update(s, h, hdot, valid, ref, dt_s)
-        if valid:
-            self.radar.last = (s.t_s, h, hdot)
-            est = self.sea.update(h_cal, h, dt_s, self._sea_params)
-        else:
-            self.radar.hold(s.t_s, ref)  # counted; the estimate is held
-            est = self.sea.hold()
-        eta_mean = est.eta_mean_m if math.isfinite(est.eta_mean_m) else 0.0
-        h_mean = h_cal - eta_mean
-        hdot_mean = s.v_m_s * math.sin(s.gamma_rad) - est.eta_mean_rate_m_s
-        if self._mode == 2:
-            floor = self._h_min + self._clr_k * (est.hs_m if math.isfinite(est.hs_m) else 0.0)
-            if floor > ref.h_m:
-                ref = RefPoint(floor, 0.0, 0.0)
-        cmd, dbg = self._law_update(s, h_mean, hdot_mean, valid, ref, dt_s)
-        return cmd, dbg._replace(height_mode=self._mode, eta_est_m=est.eta_m,
-                                 eta_mean_m=est.eta_mean_m, hs_est_m=est.hs_m)
+        out = self._out
+        _control_step(self._g, self._st, s.t_s, s.h_m, s.hdot_m_s, s.v_m_s, s.gamma_rad,
+                      s.theta_rad, s.q_rad_s, getattr(s, "h_cal_m", _NAN), ref.h_m,
+                      ref.hdot_m_s, ref.hddot_m_s2, dt_s, out)
+        o = out.tolist()
+        n = int(o[_O_N_EXTRA])
+        return Command(o[_O_THRUST], o[_O_ELEVATOR]), Debug(
+            o[2], o[3], o[4], o[5], o[6], o[7], o[8], o[9], o[10], o[11], o[12], o[13],
+            o[_O_SINGULAR] != 0.0, o[_O_RADAR_VALID] != 0.0,
+            tuple(o[_O_EXTRA:_O_EXTRA + n]) if n else (), int(o[_O_HEIGHT_MODE]), o[17],
+            o[18], o[19])

@@ -12,14 +12,20 @@ estimate is not biased towards its first sample):
 - the variance of ``eta_raw - eta_mean`` (window ``var_tau_s``), giving
   ``hs_m = 4 sqrt(var)`` (spec section 2's definition of Hs).
 
-Pure computation on floats: no I/O, no clock (style rule 1).
+The equations are compiled with the controller's (``autopilot.laws._core.sea_update``, which
+the controller runs on its own state array in modes mean and clearance); this class is the
+same estimator on a state of its own, for analyses and tests. Pure computation on floats: no
+I/O, no clock (style rule 1).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
+
+import numpy as np
+
+from autopilot.laws import _core
 
 
 class SeaEstimate(NamedTuple):
@@ -50,33 +56,27 @@ class SeaEstimatorParams:
 class SeaEstimator:
     """The estimator's state (see module doc); :meth:`update` once per radar sample."""
 
-    __slots__ = ("count", "eta_mean", "estimate", "var")
+    __slots__ = ("_st",)
 
     def __init__(self) -> None:
+        self._st = np.empty(_core.SEA_N_ST)
         self.reset()
 
     def reset(self) -> None:
-        self.count = 0
-        self.eta_mean = 0.0
-        self.var = 0.0
-        self.estimate = SeaEstimate(math.nan, math.nan, 0.0, math.nan)
+        _core.sea_reset(self._st, 0)
+
+    @property
+    def count(self) -> int:
+        return int(self._st[0])
 
     def update(self, h_cal_m: float, h_m: float, dt_s: float, p: SeaEstimatorParams
                ) -> SeaEstimate:
         """Take one radar/INS pair (both finite: the caller's rule); returns the estimate."""
-        eta = h_cal_m - h_m
-        self.count += 1
-        n = self.count
-        w_mean = max(dt_s / p.mean_tau_s, 1.0 / n)
-        w_var = max(dt_s / p.var_tau_s, 1.0 / n)
-        dev = eta - self.eta_mean
-        self.eta_mean += w_mean * dev
-        dev_new = eta - self.eta_mean
-        self.var += w_var * (dev_new * dev_new - self.var)
-        rate = (eta - self.eta_mean) * w_mean / dt_s if dt_s > 0.0 else 0.0
-        self.estimate = SeaEstimate(eta, self.eta_mean, rate, 4.0 * math.sqrt(self.var))
-        return self.estimate
+        _core.sea_update(self._st, 0, float(h_cal_m), float(h_m), float(dt_s),
+                         float(p.mean_tau_s), float(p.var_tau_s))
+        return self.hold()
 
     def hold(self) -> SeaEstimate:
         """The last estimate (a frame without a radar sample)."""
-        return self.estimate
+        _, _, _, eta, mean, rate, hs = self._st.tolist()
+        return SeaEstimate(eta, mean, rate, hs)

@@ -2,17 +2,18 @@
 
 Each module of this package declares one or more :class:`~autopilot.laws.base.Law`
 subclasses and registers them with :func:`register`; the modules are found by listing the
-package, so adding a law is adding a module (and its parameter rows, declared on the class):
-nothing else to edit. ``CTRL_TYPE`` is the law's declared ``number``; the numbers must run
-0..n-1 without gaps (checked here). ``base`` holds the interface and the shared parts.
+package. A law's step is compiled: it is a branch for its number in ``_core`` (all the
+per-step maths, ``autopilot/laws/_core.py``; its docstring says how a law is added), and its
+class here declares it and packs its gains into the core's configuration array. ``CTRL_TYPE``
+is the law's declared ``number``; the numbers must run 0..n-1 without gaps and each must have
+a branch in the core (both checked here). ``base`` holds the interface.
 
     @register
-    class Mine(ThrustLaw):          # or Law, for a law of another structure
-        name, number, summary = "mine", 7, "what it does"
+    class Mine(ThrustLaw):          # or AttitudeLaw, or Law
+        name, number, summary = "mine", 11, "what it does"
         params = (Param("MINE_K", "1/s", 0.0, 10.0, 1.0, "its gain"),)
-        k: float                    # MINE_K, read by configure (Law.configure)
-        def thrust(self, h, hdot, e_h, e_2u, edot, f_h, g_h, ref, d_hat, dt_s):
-            return ...              # the unsaturated thrust (N)
+        slots = MappingProxyType({"MINE_K": _core.G_MINE_K})   # where configure writes it
+        k: float                    # MINE_K (Law.configure sets it too, for inspection)
 """
 
 from __future__ import annotations
@@ -47,6 +48,11 @@ def _discover() -> Mapping[str, type[Law]]:
     numbers = [c.number for c in ordered]
     if numbers != list(range(len(ordered))):
         raise ValueError(f"control-law numbers must be 0..{len(ordered) - 1}, got {numbers}")
+    from autopilot.laws import _core
+
+    missing = [c.name for c in ordered if c.number not in _core.LAW_NUMBERS]
+    if missing:
+        raise ValueError(f"control laws without a step in autopilot.laws._core: {missing}")
     return MappingProxyType({c.name: c for c in ordered})
 
 

@@ -14,25 +14,20 @@
 
 The applied lift U and f0 are **computed from the model with the measured state** (V, gamma,
 theta: alpha = theta - gamma) and the thrust the law commanded over the last step (after
-saturation); no accelerometer is used. Gains: docs/paper-notes.md.
+saturation); no accelerometer is used. Step: ``autopilot.laws._core.attitude_law_step``.
+Gains: docs/paper-notes.md.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
-from autopilot.laws import register
-from autopilot.laws._attitude import ATTITUDE_PARAMS, AttitudeLaw, alpha_for_lift
-from autopilot.laws.base import (
-    OperatingPoint,
-    SensorLike,
-    backstepping_u,
-    ndo_gain,
-)
+import numpy as np
+
+from autopilot.laws import _core, register
+from autopilot.laws._attitude import ATTITUDE_PARAMS, AttitudeLaw
+from autopilot.laws.base import OperatingPoint
 from autopilot.paramdef import Param
-from autopilot.reference import RefPoint
-from seaskim.airframe import G_M_S2
 
 _P = Param
 LIFT_PARAMS: tuple[Param, ...] = (
@@ -49,50 +44,23 @@ LIFT_PARAMS: tuple[Param, ...] = (
 @register
 class NdoabLift(AttitudeLaw):
     name = "ndoab-lift"
-    number = 7
+    number = _core.LAW_NDOAB_LIFT
     summary = ("height through lift: backstepping on the lift acceleration with the NDO "
                "(Eq. 15/20), alpha_c -> theta_c, Eq. 13, thrust holds airspeed")
     params = LIFT_PARAMS + ATTITUDE_PARAMS
     own_fields = ("u_c_m_s2", "u_applied_m_s2", "f0_m_s2", "alpha_c_rad")
-    uses_ndo = True
 
-    def configure(self, p: Mapping[str, float], op: OperatingPoint) -> None:
-        super().configure(p, op)
+    def configure(self, p: Mapping[str, float], op: OperatingPoint, g: np.ndarray) -> None:
+        super().configure(p, op, g)
         self.k1, self.k3 = p["LIFT_K1"], p["LIFT_K3"]
         self.l0, self.kh, self.khd = p["LIFT_L0"], p["LIFT_KH"], p["LIFT_KHD"]
-
-    def reset_own(self) -> None:
-        self.ndo.reset()
-
-    def pitch_demand(self, s: SensorLike, h: float, hdot: float, ref: RefPoint, lift: float,
-                     drag: float, thrust_prev: float, dt_s: float) -> float:
-        gamma, theta = s.gamma_rad, s.theta_rad
-        inv_m = 1.0 / self.model.mass_kg
-        f0 = (thrust_prev * math.sin(theta) - drag * math.sin(gamma)) * inv_m - G_M_S2
-        u_applied = lift * math.cos(gamma) * inv_m
-        e_h = self.e_h = ref.h_m - h
-        e_2u = self.e_2u = hdot - ref.hdot_m_s - self.k1 * e_h
-        if self.uses_ndo:  # d_hat = z + L hdot, d_hat(0) = 0
-            ndo = self.ndo
-            if ndo.z is not None and not math.isfinite(ndo.z):
-                ndo.reset()  # a non-finite state (absurd inputs) restarts the observer
-            gain = self.gain = ndo_gain(self.l0, self.kh, self.khd, e_h, hdot)
-            d_hat = self.d_hat = ndo.estimate(gain, hdot)
-            # Eq. 15, one Euler step with the lift acceleration applied over this step
-            ndo.advance(gain, hdot, f0, 1.0, u_applied, dt_s)
-        else:
-            d_hat = 0.0
-        u_c = backstepping_u(f0, 1.0, e_h, e_2u, ref.hddot_m_s2, d_hat, self.k1, self.k3)
-        alpha_c = alpha_for_lift(self, u_c, s.v_m_s, gamma)
-        self.lyap = 0.5 * (e_h * e_h + e_2u * e_2u)
-        self.own = (u_c, u_applied, f0, alpha_c)
-        return alpha_c + gamma
+        g[_core.G_LIFT_K1], g[_core.G_LIFT_K3] = self.k1, self.k3
+        g[_core.G_LIFT_L0], g[_core.G_LIFT_KH], g[_core.G_LIFT_KHD] = self.l0, self.kh, self.khd
 
 
 @register
 class BsLift(NdoabLift):
     name = "bs-lift"
-    number = 8
+    number = _core.LAW_BS_LIFT
     summary = "the same height-through-lift law without the NDO (d_hat = 0)"
     params = ()
-    uses_ndo = False

@@ -5,22 +5,23 @@ trim pitch; thrust holds airspeed (the attitude laws' airspeed loop, so a compar
     theta_c = theta_trim + Kp e_h + Ki int(e_h) + Kd (hdot_d - hdot)
 
 kept inside the angle-of-attack envelope around the measured gamma, then the shared command
-filter and Eq. 13 (``autopilot.laws._attitude``). Gains: docs/paper-notes.md.
+filter and Eq. 13 (step: ``autopilot.laws._core.attitude_law_step``). Gains:
+docs/paper-notes.md.
 """
 
 from __future__ import annotations
 
-from autopilot.laws import register
+from types import MappingProxyType
+
+from autopilot.laws import _core, register
 from autopilot.laws._attitude import AttitudeLaw
-from autopilot.laws.base import SensorLike, clip
 from autopilot.paramdef import Param
-from autopilot.reference import RefPoint
 
 
 @register
 class PidLift(AttitudeLaw):
     name = "pid-lift"
-    number = 10
+    number = _core.LAW_PID_LIFT
     summary = "PID on height to a pitch demand (inside the AoA envelope), thrust on speed"
     params = (
         Param("PIDL_KP", "rad/m", 0.0, 1.0, 0.06, "PID-lift proportional gain, pitch per m"),
@@ -29,22 +30,9 @@ class PidLift(AttitudeLaw):
         Param("PIDL_IMAX", "m s", 0.0, 1000, 20.0, "PID-lift integrator clamp |int e_h dt|"),
     )
     own_fields = ("int_e_h_m_s",)
+    slots = MappingProxyType({"PIDL_KP": _core.G_PIDL_KP, "PIDL_KI": _core.G_PIDL_KI,
+                              "PIDL_KD": _core.G_PIDL_KD, "PIDL_IMAX": _core.G_PIDL_IMAX})
     kp: float
     ki: float
     kd: float
     imax: float
-
-    def reset_own(self) -> None:
-        self.integral = 0.0
-
-    def pitch_demand(self, s: SensorLike, h: float, hdot: float, ref: RefPoint, lift: float,
-                     drag: float, thrust_prev: float, dt_s: float) -> float:
-        e_h = self.e_h = ref.h_m - h
-        edot = ref.hdot_m_s - hdot
-        self.e_2u = -edot
-        self.integral = clip(self.integral + e_h * dt_s, -self.imax, self.imax)
-        self.lyap = 0.5 * (e_h * e_h + edot * edot)
-        self.own = (self.integral,)
-        gamma = s.gamma_rad
-        theta_c = self.op.theta_d_rad + self.kp * e_h + self.ki * self.integral + self.kd * edot
-        return self.aoa_limited(theta_c, gamma)

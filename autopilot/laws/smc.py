@@ -1,21 +1,25 @@
-"""``smc``: sliding-mode thrust law using the NDO's estimate (Eq. 15 / 20)."""
+"""``smc``: sliding-mode thrust law using the NDO's estimate (Eq. 15 / 20):
+
+    T = (hddot_d - f_h - d_hat + lambda edot + K sat(s / phi) + Ks s) / g_hT,
+    s = edot + lambda e_h  (sat = tanh; sign for phi = 0)
+
+(step: ``autopilot.laws._core.thrust_law_step``).
+"""
 
 from __future__ import annotations
 
-import math
+from types import MappingProxyType
 
-from autopilot.laws import register
+from autopilot.laws import _core, register
 from autopilot.laws.base import ThrustLaw
 from autopilot.paramdef import Param
-from autopilot.reference import RefPoint
 
 
 @register
 class Smc(ThrustLaw):
     name = "smc"
-    number = 3
+    number = _core.LAW_SMC
     summary = "sliding-mode thrust law using the NDO estimate"
-    uses_ndo = True
     params = (
         Param("SMC_LAM", "1/s", 0.01, 100, 2.0,
               "SMC sliding-surface slope lambda (s = edot + lambda e)"),
@@ -23,15 +27,9 @@ class Smc(ThrustLaw):
         Param("SMC_KS", "1/s", 0.0, 100, 2.0, "SMC proportional reaching gain on s"),
         Param("SMC_PHI", "m/s", 0.0, 10, 0.05, "SMC boundary layer width (0 = pure sign)"),
     )
+    slots = MappingProxyType({"SMC_LAM": _core.G_SMC_LAM, "SMC_K": _core.G_SMC_K,
+                              "SMC_KS": _core.G_SMC_KS, "SMC_PHI": _core.G_SMC_PHI})
     lam: float
     k: float
     ks: float
     phi: float
-
-    def thrust(self, h: float, hdot: float, e_h: float, e_2u: float, edot: float, f_h: float,
-               g_h: float, ref: RefPoint, d_hat: float, dt_s: float) -> float:
-        lam, phi = self.lam, self.phi
-        surf = edot + lam * e_h
-        switch = math.tanh(surf / phi) if phi > 0.0 else math.copysign(1.0, surf)
-        return (ref.hddot_m_s2 - f_h - d_hat + lam * edot + self.k * switch
-                + self.ks * surf) / g_h

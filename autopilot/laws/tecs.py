@@ -17,30 +17,26 @@ hdot_d from the reference, V0 = CRUISE_SPD, V'_dem = sat(TECS_SPD_K (V0 - V), +-
                 / (V tau g)
   (I_P the integral of TECS_PTCH_I SEB_err, clamped). Pitch is kept inside the angle-of-attack
   envelope around the measured gamma (an AoA limiter; AP_TECS limits pitch itself), then the
-  shared command filter and Eq. 13 (``autopilot.laws._attitude``).
+  shared command filter and Eq. 13 (step: ``autopilot.laws._core.attitude_law_step``).
 
 Gains and the seeds they were chosen on: docs/paper-notes.md.
 """
 
 from __future__ import annotations
 
-import math
+from types import MappingProxyType
 
-from autopilot.laws import register
-from autopilot.laws._attitude import AttitudeLaw, lever_cos
-from autopilot.laws.base import SensorLike, clip
+from autopilot.laws import _core, register
+from autopilot.laws._attitude import AttitudeLaw
 from autopilot.paramdef import Param
-from autopilot.reference import RefPoint
-from seaskim.airframe import G_M_S2
 
 _P = Param
-_V_MIN = 1.0  # m/s: guard of the 1 / V of both laws
 
 
 @register
 class Tecs(AttitudeLaw):
     name = "tecs"
-    number = 9
+    number = _core.LAW_TECS
     summary = ("total-energy control (AP_TECS / PX4 structure): thrust for the total "
                "specific energy, pitch for the energy balance")
     params = (
@@ -60,6 +56,12 @@ class Tecs(AttitudeLaw):
         _P("TECS_IMAX", "m^2/s^2", 0.0, 1e4, 500.0, "TECS integrator clamps |I_T|, |I_P|"),
     )
     own_fields = ("ste_err_m2_s2", "seb_err_m2_s2", "i_thr_m2_s3", "i_pitch_m2_s2")
+    slots = MappingProxyType({
+        "TECS_TCONST": _core.G_TECS_TCONST, "TECS_THR_DAMP": _core.G_TECS_THR_DAMP,
+        "TECS_THR_I": _core.G_TECS_THR_I, "TECS_PTCH_DAMP": _core.G_TECS_PTCH_DAMP,
+        "TECS_PTCH_I": _core.G_TECS_PTCH_I, "TECS_SPDWGHT": _core.G_TECS_SPDWGHT,
+        "TECS_SPD_K": _core.G_TECS_SPD_K, "TECS_VACC": _core.G_TECS_VACC,
+        "TECS_IMAX": _core.G_TECS_IMAX})
     tconst: float
     thr_damp: float
     thr_i: float
@@ -69,52 +71,3 @@ class Tecs(AttitudeLaw):
     spd_k: float
     vacc: float
     imax: float
-
-    def reset_own(self) -> None:
-        self.i_thr = 0.0
-        self.i_pitch = 0.0
-        self._rates = (0.0, 0.0, 0.0, 0.0)  # STE'_dem, STE', STE_err, V
-
-    def pitch_demand(self, s: SensorLike, h: float, hdot: float, ref: RefPoint, lift: float,
-                     drag: float, thrust_prev: float, dt_s: float) -> float:
-        v, gamma = s.v_m_s, s.gamma_rad
-        g, m = G_M_S2, self.model.mass_kg
-        v_safe = v if v > _V_MIN else _V_MIN
-        vdot = (thrust_prev * self.cos_alpha - drag) / m - g * math.sin(gamma)
-        vdot_dem = clip(self.spd_k * (self.v0 - v), -self.vacc, self.vacc)
-        e_h = self.e_h = ref.h_m - h
-        self.e_2u = hdot - ref.hdot_m_s
-        spe_err, ske_err = g * e_h, 0.5 * (self.v0 * self.v0 - v * v)
-        spedot_dem, skedot_dem = g * ref.hdot_m_s, v * vdot_dem
-        spedot, skedot = g * hdot, v * vdot
-        w = self.spdwght
-        w_k, w_p = min(w, 1.0), min(2.0 - w, 1.0)
-        seb_err = w_p * spe_err - w_k * ske_err
-        sebdot_dem = w_p * spedot_dem - w_k * skedot_dem
-        sebdot = w_p * spedot - w_k * skedot
-        tau, imax = self.tconst, self.imax
-        self.i_pitch = clip(self.i_pitch + dt_s * self.ptch_i * seb_err, -imax, imax)
-        theta_c = self.op.theta_d_rad + (seb_err + tau * sebdot_dem
-                                         + self.ptch_damp * (sebdot_dem - sebdot)
-                                         + self.i_pitch) / (v_safe * tau * g)
-        ste_err = spe_err + ske_err
-        self._rates = (spedot_dem + skedot_dem, spedot + skedot, ste_err, v_safe)
-        self.lyap = 0.5 * (e_h * e_h + self.e_2u * self.e_2u)
-        self.own = (ste_err, seb_err, self.i_thr, self.i_pitch)
-        return self.aoa_limited(theta_c, gamma)
-
-    def thrust(self, s: SensorLike, h: float, hdot: float, ref: RefPoint, cos_alpha: float,
-               drag: float, dt_s: float) -> float:
-        stedot_dem, stedot, ste_err, v_safe = self._rates
-        m = self.model.mass_kg
-        cos_a = lever_cos(cos_alpha)
-        thrust = (drag + m / v_safe * (stedot_dem + ste_err / self.tconst
-                                       + self.thr_damp * (stedot_dem - stedot)
-                                       + self.i_thr)) / cos_a
-        limits = self.op.limits
-        pushing = ((thrust >= limits.thrust_max_n and ste_err > 0.0)
-                   or (thrust <= limits.thrust_min_n and ste_err < 0.0))
-        if not pushing:
-            imax = self.imax
-            self.i_thr = clip(self.i_thr + dt_s * self.thr_i * ste_err, -imax, imax)
-        return thrust
