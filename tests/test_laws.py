@@ -5,18 +5,21 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 
+import numpy as np
 import pytest
 
 from autopilot import laws
+from autopilot.laws import _core
 from autopilot.control import Command, Controller, Debug, SensorLike, Sensors
 from autopilot.laws.base import (
     LIMIT_PARAMS,
     SHARED_PARAMS,
     Law,
-    Ndo,
     OperatingPoint,
     channels_kernel,
     pitch_law,
+    sat_elevator,
+    sat_thrust,
 )
 from autopilot.paramdef import Param
 from autopilot.params import CONTROLLERS, PAPER_CONTROLLERS, TABLE, ParamSet, for_paper
@@ -69,8 +72,8 @@ class _PitchHold(Law):
     debug_fields = ("theta_c_rad", "h_cal_m")
     theta: float
 
-    def configure(self, p: Mapping[str, float], op: OperatingPoint) -> None:
-        super().configure(p, op)
+    def configure(self, p: Mapping[str, float], op: OperatingPoint, g: np.ndarray) -> None:
+        super().configure(p, op, g)
         self.a2, self.a4 = p["BS_A2"], p["BS_A4"]
 
     def update(self, s: SensorLike, h_m: float, hdot_m_s: float, radar_valid: bool,
@@ -79,22 +82,25 @@ class _PitchHold(Law):
                                            self.model.kernel_constants)
         theta_c = math.radians(self.theta)
         elevator, e_th, e_2d = pitch_law(f_th, g_th, theta_c, s.theta_rad, s.q_rad_s, self.a2,
-                                         self.a4)
+                                         self.a4, 0.0, 0.0)
         limits = self.op.limits
         h_cal = float(getattr(s, "h_cal_m", math.nan))
-        return Command(limits.thrust(self.op.thrust_trim_n), limits.elevator(elevator)), Debug(
+        return Command(sat_thrust(self.op.thrust_trim_n, limits.thrust_min_n,
+                                  limits.thrust_max_n),
+                       sat_elevator(elevator, limits.elevator_max_rad)), Debug(
             ref.h_m, ref.hdot_m_s, theta_c, ref.h_m - h_m, 0.0, e_th, e_2d, 0.0, 0.0, 0.0,
             self.op.thrust_trim_n, elevator, False, radar_valid, (theta_c, h_cal))
 
 
 def test_a_law_of_another_structure_fits_the_interface_with_its_own_debug_fields() -> None:
     """Given a law written against Law alone (not registered: the table stays the paper's),
-    when configured like the facade does and updated, then it uses the shared parts, its
-    parameter row becomes an attribute and Debug.extra carries its declared fields."""
+    when configured like the facade does and updated, then it uses the shared parts (the
+    compiled ones, called from Python), its parameter row becomes an attribute and
+    Debug.extra carries its declared fields."""
     ctrl = Controller(ParamSet(for_paper("ndoab")))
-    law = _PitchHold(AirframeParams(), Ndo())
+    law = _PitchHold(AirframeParams())
     values = dict(ctrl.params) | {"PH_THETA": 6.0}
-    law.configure(values, ctrl.law.op)
+    law.configure(values, ctrl.law.op, np.full(_core.N_G, math.nan))
     assert law.theta == 6.0
     cmd, dbg = law.update(Sensors(0.0, 50.0, 0.0, 25.0, 0.0, 0.07, 0.0), 50.0, 0.0, True,
                           RefPoint(50.0, 0.0, 0.0), 0.01)
