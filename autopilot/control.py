@@ -156,8 +156,18 @@ class Controller:
                       ref.hdot_m_s, ref.hddot_m_s2, dt_s, out)
         o = out.tolist()
         n = int(o[_O_N_EXTRA])
-        return Command(o[_O_THRUST], o[_O_ELEVATOR]), Debug(
+        # tuple.__new__: the NamedTuples without their Python-level __new__ (this runs every
+        # step); the field order is the layout's (checked at import below)
+        return _new(Command, (o[_O_THRUST], o[_O_ELEVATOR])), _new(Debug, (
             o[2], o[3], o[4], o[5], o[6], o[7], o[8], o[9], o[10], o[11], o[12], o[13],
             o[_O_SINGULAR] != 0.0, o[_O_RADAR_VALID] != 0.0,
             tuple(o[_O_EXTRA:_O_EXTRA + n]) if n else (), int(o[_O_HEIGHT_MODE]), o[17],
-            o[18], o[19])
+            o[18], o[19]))
+
+
+_new = tuple.__new__
+assert Debug._fields[:12] == ("h_d_m", "hdot_d_m_s", "theta_d_rad", "e_h_m", "e_2u_m_s",
+                              "e_th_rad", "e_2d_rad_s", "d_hat_m_s2", "ndo_gain", "lyap_ctrl",
+                              "thrust_unsat_n", "elevator_unsat_rad")
+assert (_core.O_H_D, _core.O_ELEVATOR_UNSAT, _core.O_ETA_EST, _core.O_ETA_MEAN,
+        _core.O_HS_EST) == (2, 13, 17, 18, 19)
