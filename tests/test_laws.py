@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from autopilot import laws
-from autopilot.laws import _core
 from autopilot.control import Command, Controller, Debug, SensorLike, Sensors
+from autopilot.laws import _core
 from autopilot.laws.base import (
     LIMIT_PARAMS,
     SHARED_PARAMS,
