@@ -20,7 +20,7 @@ DT = 0.01
 N = 400
 
 
-@njit(cache=True)
+@njit  # no cache: numba would not see a change of _core.py (its module doc)
 def _fly_core(g: np.ndarray, st: np.ndarray, out: np.ndarray, rows: np.ndarray,
               dt_s: float, result: np.ndarray) -> None:
     """A compiled loop calling control_step, as a whole-flight runner does."""
@@ -153,3 +153,19 @@ def test_entering_a_height_mode_restarts_the_sea_estimator() -> None:
     _, dbg = ctrl.update(DecodedSensors(0.51, 17.25, 0.0, 25.0, 0.0, 0.07, 0.0, 0.0, 20.0),
                          ref, DT)
     assert dbg.height_mode == 1 and dbg.eta_mean_m == 2.75 and dbg.eta_est_m == 2.75
+
+
+def test_the_compiled_core_is_never_older_than_the_kernels_it_links() -> None:
+    """Given the imported core, then its compiled code (from numba's cache or fresh) was
+    built with the current seaskim/_kernels.py source (numba itself would not notice a
+    change there); and the guard recompiles exactly when the stamps differ."""
+    assert _core._deps_stamp() == _core.source_stamp(_core._kernels.__file__)
+
+    @njit
+    def twice(x: float) -> float:
+        return 2.0 * x
+
+    assert twice(1.5) == 3.0
+    assert not _core.recompile_if_stale("a", "a", [twice])
+    assert _core.recompile_if_stale("a", "b", [twice])
+    assert twice(2.5) == 5.0 and len(twice.overloads) == 1
