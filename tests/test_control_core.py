@@ -155,17 +155,12 @@ def test_entering_a_height_mode_restarts_the_sea_estimator() -> None:
     assert dbg.height_mode == 1 and dbg.eta_mean_m == 2.75 and dbg.eta_est_m == 2.75
 
 
-def test_the_compiled_core_is_never_older_than_the_kernels_it_links() -> None:
-    """Given the imported core, then its compiled code (from numba's cache or fresh) was
-    built with the current seaskim/_kernels.py source (numba itself would not notice a
-    change there); and the guard recompiles exactly when the stamps differ."""
-    assert _core._deps_stamp() == _core.source_stamp(_core._kernels.__file__)
+def test_the_cache_stamp_covers_the_kernels_it_links() -> None:
+    """A cached core function is stale when seaskim/_kernels.py changes (numba itself stamps
+    a cached function with its own file only; seaskim._jit.cache_depends_on adds the
+    kernels' source hash)."""
+    import hashlib
 
-    @njit
-    def twice(x: float) -> float:
-        return 2.0 * x
-
-    assert twice(1.5) == 3.0
-    assert not _core.recompile_if_stale("a", "a", [twice])
-    assert _core.recompile_if_stale("a", "b", [twice])
-    assert twice(2.5) == 5.0 and len(twice.overloads) == 1
+    stamp = _core.control_step._cache._impl.locator.get_source_stamp()  # type: ignore[attr-defined]
+    with open(_core._kernels.__file__, "rb") as f:
+        assert hashlib.sha256(f.read()).digest() in stamp

@@ -30,11 +30,9 @@ Entry point, callable from Python and from other njit code (a whole-flight compi
 - ``h_cal_m`` NaN: no inertial height (a step in mode mean/clearance is flown as follow).
 
 Compile cache: numba keys a cached function on its own file only, yet the compiled code
-here has ``seaskim/_kernels.py``'s (``channels``, ``lift_drag``) linked in. So the cache
-carries the kernels' source hash (:func:`_deps_stamp`); at import, a cache older than the
-kernels is recompiled (:func:`recompile_if_stale`). A compiled runner with ``cache=True``
-that calls :func:`control_step` has the same problem with this file: it can do the same
-with :data:`SOURCE_STAMP` (the hash of this file and the kernels').
+here has ``seaskim/_kernels.py``'s (``channels``, ``lift_drag``) linked in, so this module
+declares that dependency (``seaskim._jit.cache_depends_on``): a change there makes the
+cache stale.
 
 Adding a law now: its class (``autopilot/laws/<name>.py``: name, number, summary, params,
 debug_fields and a ``configure`` that writes its gains into ``g``), its ``G_*`` slots (and
@@ -47,19 +45,17 @@ number to :data:`LAW_NUMBERS` (the registry refuses a law without a branch).
 
 from __future__ import annotations
 
-import hashlib
 import math
-from collections.abc import Sequence
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numba import njit
-from numba.core.dispatcher import Dispatcher
 
 from seaskim import _kernels
+from seaskim._jit import cache_depends_on
 from seaskim._kernels import channels, lift_drag
 from seaskim.airframe import G_M_S2
+
+cache_depends_on(__file__, _kernels.__file__)
 
 # ---- law numbers (CTRL_TYPE, fixed for ever: ground stations store them) -----------------
 LAW_NDOAB = 0
@@ -790,41 +786,3 @@ def control_step(g: np.ndarray, st: np.ndarray, t_s: float, h_m: float, hdot_m_s
     out[O_ETA_EST] = _NAN
     out[O_ETA_MEAN] = _NAN
     out[O_HS_EST] = _NAN
-
-
-# ---- compile cache: recompile when the linked-in kernels changed --------------------------
-def source_stamp(*paths: str | Path) -> str:
-    """sha256 of the source files ``paths`` (for a cache key that numba does not track)."""
-    h = hashlib.sha256()
-    for p in paths:
-        h.update(Path(p).read_bytes())
-    return h.hexdigest()
-
-
-_DEPS_STAMP = source_stamp(_kernels.__file__)
-SOURCE_STAMP = source_stamp(__file__, _kernels.__file__)
-"""The hash of this module's and seaskim/_kernels.py's sources (see module doc)."""
-
-
-@njit(cache=True)
-def _deps_stamp() -> str:
-    """The kernels' source hash this module's cached code was compiled with."""
-    return _DEPS_STAMP
-
-
-def recompile_if_stale(compiled_stamp: str, stamp: str,
-                       dispatchers: Sequence[Dispatcher[Any]]) -> bool:
-    """Recompile ``dispatchers`` (callees before callers: each recompile also drops its
-    cache) when ``compiled_stamp`` (from the cache) is not ``stamp``; True if it did."""
-    if compiled_stamp == stamp:
-        return False
-    for d in dispatchers:
-        d.recompile()
-    return True
-
-
-RECOMPILED = recompile_if_stale(
-    _deps_stamp(), _DEPS_STAMP,
-    [d for d in list(globals().values())  # definition order: callees first
-     if isinstance(d, Dispatcher) and d.py_func.__module__ == __name__])
-"""True if this import found the compile cache stale and recompiled (see module doc)."""
