@@ -163,7 +163,7 @@ def _u64(buf: Buffer, start: int, plen: int, off: int) -> int:
 def _f32(buf: Buffer, start: int, plen: int, off: int,
          scratch: NDArray[np.uint32]) -> float:
     scratch[0] = _u32(buf, start, plen, off)
-    return float(scratch.view(np.float32)[0])
+    return np.float64(scratch.view(np.float32)[0])
 
 
 MAX_STAMP_US = 1 << 40

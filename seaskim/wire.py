@@ -110,10 +110,10 @@ def sensor_values(radar_h_m: float, radar_hdot_m_s: float, x_m: float, h_cal_m: 
     vz = -V sin(gamma). A value beyond float32's range becomes +-inf (the receiver's range
     check refuses it)."""
     half = 0.5 * theta_rad
-    f = np.float32
-    return (float(f(-radar_h_m)), float(f(-radar_hdot_m_s)), float(f(math.cos(half))),
-            float(f(math.sin(half))), float(f(q_rad_s)), float(f(x_m)), float(f(-h_cal_m)),
-            float(f(v_m_s * math.cos(gamma_rad))), float(f(-v_m_s * math.sin(gamma_rad))))
+    f, d = np.float32, np.float64  # d(f(x)): a float64 (numba's float() keeps float32)
+    return (d(f(-radar_h_m)), d(f(-radar_hdot_m_s)), d(f(math.cos(half))),
+            d(f(math.sin(half))), d(f(q_rad_s)), d(f(x_m)), d(f(-h_cal_m)),
+            d(f(v_m_s * math.cos(gamma_rad))), d(f(-v_m_s * math.sin(gamma_rad))))
 
 
 @njit(cache=True)
@@ -132,8 +132,8 @@ def decoded_values(time_usec: int, radar_z_m: float, radar_vz_m_s: float, q_w: f
 @njit(cache=True)
 def actuator_values(thrust_n: float, elevator_rad: float) -> tuple[float, float]:
     """The two float32 controls of an actuator reply (T / 800 N, delta_e / 30 deg)."""
-    return (float(np.float32(thrust_n / THRUST_FULL_SCALE_N)),
-            float(np.float32(elevator_rad / ELEVATOR_FULL_SCALE_RAD)))
+    return (np.float64(np.float32(thrust_n / THRUST_FULL_SCALE_N)),
+            np.float64(np.float32(elevator_rad / ELEVATOR_FULL_SCALE_RAD)))
 
 
 @njit(cache=True)

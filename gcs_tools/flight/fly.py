@@ -1,5 +1,6 @@
 """One flight in-process: the plant and the autopilot's controller joined through the wire
-contract's rounding (no sockets).
+contract's rounding (no sockets), the whole flight in compiled code
+(:func:`gcs_tools.flight.loop.fly_frames`).
 
 The same plant, controller and rounding code run in the two-process SITL, so a flight here
 and through ``gcs sim`` with the same seed give the same trajectory.
@@ -15,7 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from autopilot.control import Controller
-from gcs_tools.flight.metrics import flight_metrics, lyapunov
+from gcs_tools.flight.loop import STATUS_OUTCOMES, fly_frames
+from gcs_tools.flight.metrics import flight_metrics
 from gcs_tools.flight.records import SIGNALS
 from gcs_tools.flight.spec import FlightSpec
 from seaskim import wire
@@ -41,53 +43,27 @@ class FlightResult:
 
 
 def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
-    """Fly ``spec`` in-process; records every ``record_every``-th frame."""
+    """Fly ``spec`` in-process (the whole flight in compiled code, ``loop.fly_frames``);
+    records every ``record_every``-th frame."""
+    if record_every < 1:
+        raise ValueError(f"record_every must be >= 1, got {record_every}")
     t_wall = time.perf_counter()
     plant = Plant(spec.plant_config())
-    params = spec.param_set()
-    ctrl = Controller(params)
-    ref = spec.scenario.reference()
+    ctrl = Controller(spec.param_set())
     cfg = plant.config
     frame_us = wire.frame_period_us(cfg.sensor_rate_hz)
     dt = frame_us * 1e-6  # the autopilot process uses the same control period
     n_frames = int(round(spec.scenario.duration_s * cfg.sensor_rate_hz))
-    rows: list[tuple[float, ...]] = []
-    append = rows.append
-    outcome = Outcome.COMPLETED
-    sensor_wire, decode_sensors = wire.sensor_wire, wire.decode_sensors
-    actuator_wire, decode_actuators = wire.actuator_wire, wire.decode_actuators
-    measure, truth, set_actuators, advance = (plant.measure, plant.truth, plant.set_actuators,
-                                              plant.advance)
-    ref_at, update = ref.at, ctrl.update
-    for k in range(n_frames + 1):
-        m = measure()
-        w = sensor_wire(k * frame_us, m.radar_h_m, m.radar_hdot_m_s, m.x_m, m.h_cal_m, m.v_m_s,
-                        m.gamma_rad, m.theta_rad, m.q_rad_s)
-        s = decode_sensors(w)
-        r = ref_at(s.t_s)
-        cmd, dbg = update(s, r, dt)
-        thrust, elevator = decode_actuators(actuator_wire(w.time_usec, cmd.thrust_n,
-                                                          cmd.elevator_rad))
-        applied_t, applied_e = set_actuators(thrust, elevator)
-        if k % record_every == 0:
-            tr = truth()
-            st = plant.state
-            append((tr.t_s, tr.h_m, r.h_m, tr.h_cal_m, tr.eta_m, tr.d_m_s2, dbg.d_hat_m_s2,
-                    dbg.ndo_gain, applied_t, applied_e, st.theta_rad, dbg.theta_d_rad, st.q_rad_s,
-                    st.v_m_s, st.theta_rad - st.gamma_rad, st.gamma_rad, dbg.e_h_m, dbg.e_2u_m_s,
-                    lyapunov(dbg.lyap_ctrl, tr.d_m_s2, dbg.d_hat_m_s2), st.x_m, tr.eta_radar_m,
-                    tr.load_factor, tr.envelope_mask))
-        if plant.impacted:
-            outcome = Outcome.IMPACT
-            break
-        if plant.diverged:
-            outcome = Outcome.DIVERGED
-            break
-        if plant.stalled:
-            outcome = Outcome.ENVELOPE
-            break
-        if k < n_frames:
-            advance()
-    arr = np.array(rows, dtype=float).reshape(-1, len(SIGNALS))
-    series = {name: arr[:, i].copy() for i, name in enumerate(SIGNALS)}
-    return FlightResult(spec, series, outcome, time.perf_counter() - t_wall, k + 1)
+    plant.ensure_frames(n_frames + 1)
+    p = plant.core_arrays()
+    g, cst, cout = ctrl.core_arrays()
+    table, h0 = spec.scenario.reference().table()
+    rec = np.empty((n_frames // record_every + 1, len(SIGNALS)))
+    law_cols = np.array([SIGNALS.index(f) for f in ctrl.debug_fields if f in SIGNALS],
+                        dtype=np.int64)
+    steps, status, n_rec = fly_frames(
+        p.P, p.st, p.waves, p.airy, p.fixed, p.rng_sensors, p.rng_ins, g, cst, cout, table, h0,
+        n_frames, frame_us, dt, record_every, law_cols, rec)
+    series = {name: rec[:n_rec, i].copy() for i, name in enumerate(SIGNALS)}
+    return FlightResult(spec, series, Outcome(STATUS_OUTCOMES[status]),
+                        time.perf_counter() - t_wall, steps)

@@ -8,9 +8,10 @@ Plain functions of arrays; no I/O.
 from __future__ import annotations
 
 import math
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from seaskim.airframe import AirframeParams
@@ -29,12 +30,13 @@ SEA_METRIC_KEYS = ("level_flight_rmse_m", "min_clearance_m", "below_clearance_fr
 
 _AIRFRAME = AirframeParams()
 
-F = TypeVar("F", float, NDArray[np.float64])
 
 
-def lyapunov(lyap_ctrl: F, d_m_s2: F, d_hat_m_s2: F) -> F:
+@njit(cache=True)
+def lyapunov(lyap_ctrl: Any, d_m_s2: Any, d_hat_m_s2: Any) -> Any:  # floats or float arrays
     """Eq. 22: the controller's part (e_h, e_2u; ``Debug.lyap_ctrl``) plus d_tilde^2 / 2,
-    with d_tilde = d - d_hat from the plant's truth."""
+    with d_tilde = d - d_hat from the plant's truth (compiled: the in-process runner's loop
+    calls it per frame, the two-process join on arrays)."""
     d_tilde = d_m_s2 - d_hat_m_s2
     return lyap_ctrl + 0.5 * d_tilde * d_tilde
 
