@@ -78,17 +78,25 @@ def airy_factor(z: NDArray[np.float64]
     return f, df, d2f
 
 
-@lru_cache(maxsize=8)
 def airy_table(z_max: float) -> NDArray[np.float64]:
     """Rows ``(F, F', F'', F''')`` at ``z = j dz`` for ``j = 0 .. ceil(z_max / dz) + 1``.
 
     The flight kernel interpolates F, F' and F'' between nodes by cubic Hermite, each with its
     exact next derivative: calling scipy's Bessel functions per component per frame (~40 ns a
     call, two calls, 128 components) would cost more than the whole rest of a frame.
+    The nodes are computed once per power-of-two row count and shared (a node's value
+    does not depend on the table's length), so the flights of a campaign, whose z_max
+    differ with the seed, build it once (~60 ms) instead of once per flight.
     """
     n = int(math.ceil(max(z_max, 0.0) / _TABLE_DZ)) + 2
+    return _airy_nodes(1 << (n - 1).bit_length())[:n]
+
+
+@lru_cache(maxsize=4)
+def _airy_nodes(n: int) -> NDArray[np.float64]:
     z = np.arange(n, dtype=np.float64) * _TABLE_DZ
-    return np.ascontiguousarray(np.stack(_airy_derivatives(z), axis=1))
+    table = np.ascontiguousarray(np.stack(_airy_derivatives(z), axis=1))
+    return table
 
 
 @njit(cache=True)

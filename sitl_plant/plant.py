@@ -15,6 +15,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
 from seaskim.airframe import G_M_S2, AirframeParams, State, Trim, trim_level
 from seaskim.envelope import EnvelopeLimits
@@ -224,10 +225,13 @@ class Plant:
             buf[:self._fixed_rows] = self._fixed_buf[:self._fixed_rows]
             self._fixed_buf = buf
         dt = self.config.frame_dt_s
-        for base in range(self._fixed_rows, rows, _FIXED_CHUNK):
-            block = self.waves.fixed_block(base * dt, dt, _FIXED_CHUNK)
-            for col in range(3):
-                self._fixed_buf[base:base + _FIXED_CHUNK, col] = block[col]
+        # one BLAS thread: each chunk is a small complex matrix product, which OpenBLAS's
+        # thread pool makes ~35 times slower on 2 cores (benchmarks/inprocess.py)
+        with threadpool_limits(1, user_api="blas"):
+            for base in range(self._fixed_rows, rows, _FIXED_CHUNK):
+                block = self.waves.fixed_block(base * dt, dt, _FIXED_CHUNK)
+                for col in range(3):
+                    self._fixed_buf[base:base + _FIXED_CHUNK, col] = block[col]
         self._fixed_rows = rows
         _core.core_set_fixed(self._core, self._fixed_buf[:rows])
 
