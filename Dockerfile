@@ -8,7 +8,8 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
     PIP_ROOT_USER_ACTION=ignore \
-    RERUN_ANALYTICS=0
+    RERUN_ANALYTICS=0 \
+    NUMBA_CACHE_DIR=/opt/seaskim/numba-cache
 
 # Only what the package needs (pyproject.toml names README.md as its readme).
 WORKDIR /src
@@ -22,6 +23,16 @@ RUN pip install . \
     && cd / && rm -rf /src
 
 RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin seaskim
+# numba's compile cache, filled at build time by a short flight of each kind (the in-process
+# runner, and the two processes of `gcs sim`), so no container compiles at start-up; owned by
+# the user so a specialisation the warm-up did not meet can still be added.
+RUN mkdir -p "$NUMBA_CACHE_DIR" \
+    && gcs fly --duration 2 --json /tmp/warm.json >/dev/null \
+    && gcs fly --preset realistic --encounter head --controller ndoab-lift --duration 2 \
+         --json /tmp/warm.json >/dev/null \
+    && gcs sim --duration 2 --rerun none --out /tmp/warm --quiet >/dev/null \
+    && rm -rf /tmp/warm /tmp/warm.json \
+    && chown -R seaskim "$NUMBA_CACHE_DIR"
 USER seaskim
 WORKDIR /home/seaskim
 # runs/ exists in the image so a named volume mounted there is owned by this user.
