@@ -14,7 +14,8 @@ from typing import TextIO, cast
 
 from autopilot.gcs_link import GcsLink
 from autopilot.gcs_routes import Routed
-from autopilot.vehicle import DEBUG_COLUMNS, PlantLinkEndpoint, Vehicle
+from autopilot.laws import LAWS
+from autopilot.vehicle import DEBUG_COLUMNS, PlantLinkEndpoint, Vehicle, debug_extras
 from seaskim.outcomes import ExitCode
 from seaskim.procutil import EXIT_OUTPUT, STOP, write_text_atomic
 from seaskim.records import RecordWriteError, RecordWriter
@@ -168,7 +169,9 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
         if opts.out_dir is not None:
             debug = RecordWriter(opts.out_dir / "autopilot_debug", DEBUG_COLUMNS,
                                  meta={"controller": vehicle.params.controller,
-                                       "params": dict(vehicle.params)})
+                                       "params": dict(vehicle.params),
+                                       "law_fields": {name: list(cls.debug_fields)
+                                                      for name, cls in LAWS.items()}})
     except RecordWriteError as e:
         print(f"autopilot: error: {e}", file=log, flush=True)
         plant_sock.close()
@@ -261,7 +264,8 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
                                       d.hdot_d_m_s, d.theta_d_rad, d.e_h_m, d.e_2u_m_s,
                                       d.e_th_rad, d.e_2d_rad_s, d.d_hat_m_s2, d.ndo_gain,
                                       d.lyap_ctrl, cmd.thrust_n, cmd.elevator_rad,
-                                      d.thrust_unsat_n, d.elevator_unsat_rad))
+                                      d.thrust_unsat_n, d.elevator_unsat_rad)
+                                     + debug_extras(vehicle.controller.debug_fields, d))
                     if last_plant >= next_telemetry:
                         break  # let telemetry and the GCS link run between plant frames
         if stop:

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, field
 
 from autopilot.control import Command, Controller, Debug
+from autopilot.laws import LAWS
 from autopilot.mission import MissionRunner
 from autopilot.params import ParamSet
 from autopilot.reference import HeightReference, PaperScenario
@@ -20,10 +21,47 @@ from seaskim import wire
 from seaskim.modes import MODES
 from seaskim.wire import DecodedSensors
 
+LAW_FIELDS: tuple[str, ...] = tuple(dict.fromkeys(
+    name for cls in LAWS.values() for name in cls.debug_fields))
+"""Every registered law's ``Debug.extra`` names (their union, in CTRL_TYPE order): one record
+column each, NaN on the frames of a law that does not have it. Fixed names rather than
+positional ``extra_i`` columns, so a law changed in flight (CTRL_TYPE) needs no side table."""
+
+STEP_COLUMNS: tuple[str, ...] = ("radar_valid", "height_mode", "eta_est_m", "eta_mean_m",
+                                 "hs_est_m")
+"""Per-step values of the controller facade: the radar validity (1/0), HGT_MODE flown (0
+follow, 1 mean, 2 clearance) and the sea estimator's eta, mean surface and Hs (NaN in follow)."""
+
+DEBUG_EXTRA_COLUMNS: tuple[str, ...] = STEP_COLUMNS + LAW_FIELDS
+"""The record columns after the thrust/elevator ones: :func:`debug_extras` gives their values."""
+
 DEBUG_COLUMNS = ("time_usec", "h_meas_m", "hdot_meas_m_s", "h_d_m", "hdot_d_m_s", "theta_d_rad",
                  "e_h_m", "e_2u_m_s", "e_th_rad", "e_2d_rad_s", "d_hat_m_s2", "ndo_gain",
                  "lyap_ctrl", "thrust_cmd_n", "elevator_cmd_rad", "thrust_unsat_n",
-                 "elevator_unsat_rad")
+                 "elevator_unsat_rad") + DEBUG_EXTRA_COLUMNS
+
+_NO_LAW_FIELDS = (math.nan,) * len(LAW_FIELDS)
+_SLOTS: dict[tuple[str, ...], tuple[int, ...]] = {}
+
+
+def debug_extras(fields: tuple[str, ...], d: Debug) -> tuple[float, ...]:
+    """The values of :data:`DEBUG_EXTRA_COLUMNS` for one step's ``d``, whose ``extra`` is named
+    by ``fields`` (``Controller.debug_fields`` of the law that made it): the step's values,
+    then each of :data:`LAW_FIELDS` (NaN where the law has no such field)."""
+    head = (1.0 if d.radar_valid else 0.0, float(d.height_mode), d.eta_est_m, d.eta_mean_m,
+            d.hs_est_m)
+    extra = d.extra
+    if not extra:
+        return head + _NO_LAW_FIELDS
+    slots = _SLOTS.get(fields)
+    if slots is None:
+        slots = _SLOTS[fields] = tuple(LAW_FIELDS.index(f) for f in fields)
+    if LAW_FIELDS[:len(fields)] == fields:  # the first columns (ndoab-lift, bs-lift)
+        return head + extra + _NO_LAW_FIELDS[len(extra):]
+    row = list(_NO_LAW_FIELDS)
+    for i, v in zip(slots, extra):  # noqa: B905 (extra is named by fields, one each)
+        row[i] = v
+    return head + tuple(row)
 
 
 STALE_WINDOW_FRAMES = 50

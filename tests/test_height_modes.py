@@ -17,6 +17,7 @@ from autopilot.gcs_link import GcsLink
 from autopilot.params import ParamSet, for_paper
 from autopilot.reference import PaperScenario, RefPoint
 from autopilot.sea_estimator import SeaEstimator, SeaEstimatorParams
+from autopilot.vehicle import DEBUG_EXTRA_COLUMNS
 from gcs_tools.commands import build_parser
 from gcs_tools.commands.fly import spec_from_args
 from gcs_tools.flight import FlightSpec, fly, merged_series
@@ -150,3 +151,11 @@ def test_height_mode_flag_two_process_equals_in_process(tmp_path: Path) -> None:
     assert len(sim["h_m"]) == len(ref["h_m"]) > 100
     assert np.max(np.abs(sim["h_m"] - ref["h_m"])) <= 1e-9
     assert np.max(np.abs(follow["h_m"] - ref["h_m"])) > 0.1
+    # the debug record's new columns (issue 11): the same in both, filled where they should be
+    for name in DEBUG_EXTRA_COLUMNS:
+        np.testing.assert_allclose(sim[name], ref[name], rtol=0.0, atol=1e-9, err_msg=name)
+    assert np.all(sim["height_mode"] == 1.0) and np.all(follow["height_mode"] == 0.0)
+    for name in ("eta_est_m", "eta_mean_m", "hs_est_m", "theta_c_rad", "alpha_c_rad"):
+        assert np.isfinite(sim[name][1:]).all(), name
+    assert np.isnan(follow["eta_mean_m"]).all() and np.isnan(sim["ste_err_m2_s2"]).all()
+    assert 0.9 < np.mean(sim["radar_valid"]) <= 1.0

@@ -85,14 +85,20 @@ def test_envelope_signals_and_their_limits_read_back(sea_flight: FlightResult,
     assert np.array_equal(lanes[:, 2], np.where(m & 0b110000, 3.0, 0.0))
 
 
-def test_blueprint_has_the_sea_and_envelope_views(sea_rrd: Path) -> None:
-    reader = RrdReader(sea_rrd)
+def blueprint_names(rrd: Path, which: int = -1) -> set[str]:
+    """Container and view names of the file's blueprint (the last one sent by default)."""
+    reader = RrdReader(rrd)
     names: set[str] = set()
-    for c in reader.stream(store=reader.blueprints()[0]):
+    for c in reader.stream(store=reader.blueprints()[which]):
         b = c.to_record_batch()
         for col in ("ContainerBlueprint:display_name", "ViewBlueprint:display_name"):
             if col in b.schema.names:
                 names.update(x for row in b.column(col).to_pylist() if row for x in row)
+    return names
+
+
+def test_blueprint_has_the_sea_and_envelope_views(sea_rrd: Path) -> None:
+    names = blueprint_names(sea_rrd, 0)
     assert {"Sea and sensors", "Envelope",
             "Sea and sensors: true vs radar-seen surface eta, eta_radar (m)",
             "Sea and sensors: inertial height h_cal (m)",

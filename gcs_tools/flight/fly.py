@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from autopilot.control import Controller
+from autopilot.vehicle import debug_extras
 from gcs_tools.flight.metrics import flight_metrics, lyapunov
 from gcs_tools.flight.records import SIGNALS
 from gcs_tools.flight.spec import FlightSpec
@@ -76,7 +77,7 @@ def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
                     dbg.ndo_gain, applied_t, applied_e, st.theta_rad, dbg.theta_d_rad, st.q_rad_s,
                     st.v_m_s, st.theta_rad - st.gamma_rad, st.gamma_rad, dbg.e_h_m, dbg.e_2u_m_s,
                     lyapunov(dbg.lyap_ctrl, tr.d_m_s2, dbg.d_hat_m_s2), st.x_m, tr.eta_radar_m,
-                    tr.load_factor, tr.envelope_mask))
+                    tr.load_factor, tr.envelope_mask) + debug_extras(ctrl.debug_fields, dbg))
         if plant.impacted:
             outcome = Outcome.IMPACT
             break

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from autopilot.vehicle import DEBUG_EXTRA_COLUMNS
 from gcs_tools.flight.metrics import lyapunov
 from seaskim.records import read_records
 
@@ -17,8 +18,11 @@ SIGNALS: tuple[str, ...] = (
     "thrust_n", "elevator_rad", "theta_rad", "theta_d_rad", "q_rad_s", "v_m_s", "alpha_rad",
     "gamma_rad", "e_h_m", "e_2u_m_s", "lyapunov", "x_m", "eta_radar_m", "load_factor",
     "envelope_mask",
-)
-"""Per-frame records of a flight (SI units in the names)."""
+) + DEBUG_EXTRA_COLUMNS
+"""Per-frame records of a flight (SI units in the names). The last ones are the autopilot's
+:data:`autopilot.vehicle.DEBUG_EXTRA_COLUMNS`: radar_valid (1/0), height_mode, the sea
+estimator's eta_est_m / eta_mean_m / hs_est_m (NaN in follow mode) and every law's
+``Debug.extra`` by name (NaN on frames of a law without that field)."""
 
 Series = dict[str, NDArray[np.float64]]
 
@@ -47,7 +51,7 @@ def merge_records(truth: Series, dbg: Series) -> Series:
 
     def take(name: str) -> NDArray[np.float64]:
         v = np.full(n, np.nan)
-        if n and len(dbg["time_usec"]):
+        if n and len(dbg["time_usec"]) and name in dbg:  # (older records lack the extras)
             v[ok] = dbg[name][idx[ok]]
         return v
 
@@ -63,7 +67,7 @@ def merge_records(truth: Series, dbg: Series) -> Series:
         "lyapunov": lyapunov(take("lyap_ctrl"), truth["d_m_s2"], d_hat), "x_m": truth["x_m"],
         "eta_radar_m": truth["eta_radar_m"], "load_factor": truth["load_factor"],
         "envelope_mask": truth["envelope_mask"],
-    }
+    } | {name: take(name) for name in DEBUG_EXTRA_COLUMNS}
 
 
 def _flown(rows: Series) -> Series:

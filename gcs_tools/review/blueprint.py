@@ -59,7 +59,23 @@ _TIME_SERIES: tuple[tuple[str, tuple[tuple[str, tuple[str, ...]], ...]], ...] = 
         ("sqrt of the Lyapunov function (Eq. 22)", ("stability/sqrt_lyapunov",)),
         ("backstepping errors e_h (m), e_2u (m/s)", ("stability/errors",)),
     )),
+    # shown only when asked for (``optional``): flights that have their data
+    ("Lift loop", (
+        ("angle of attack: alpha_c vs alpha (deg)", ("lift/alpha_deg",)),
+        ("pitch: theta_c, theta_f vs theta (deg)", ("lift/pitch_deg",)),
+        ("speed loop: V vs V0 (m/s)", ("lift/speed_m_s",)),
+        ("speed error V0 - V (m/s)", ("lift/v_err_m_s",)),
+        ("thrust T (N)", ("controls/thrust_n",)),
+    )),
+    ("Sea estimator", (
+        ("eta_est, eta_mean vs true and radar-seen eta (m)", ("estimator/eta_m",)),
+        ("estimated significant height Hs_est (m)", ("estimator/hs_m",)),
+        ("height mode HGT_MODE", ("estimator/height_mode",)),
+    )),
 )
+OPTIONAL: tuple[str, ...] = ("Lift loop", "Sea estimator")
+"""Panels of :func:`review_blueprint` shown only when named in its ``optional`` (see
+:func:`gcs_tools.review.plots.optional_panels`)."""
 _NAMED = ("named values (NAMED_VALUE_FLOAT)", ("named/**",))
 
 
@@ -81,14 +97,18 @@ def _whole_flight(duration_s: float | None) -> rrb.TimeAxis:
 
 def review_blueprint(prefixes: Sequence[str] = ("",), with_3d: bool = True,
                      named_values: bool = False, duration_s: float | None = None,
-                     timeline: str = "sim_time") -> rrb.Blueprint:
+                     timeline: str = "sim_time", optional: Sequence[str] = ()
+                     ) -> rrb.Blueprint:
     """The review layout; ``prefixes`` are the runs' entity prefixes ("" for a single run,
     "/<label>" for an overlay); ``named_values`` adds a view of NAMED_VALUE_FLOAT (logs);
-    ``duration_s`` (sim time) fixes the plots' x axis to the flight (else all the data).
+    ``duration_s`` (sim time) fixes the plots' x axis to the flight (else all the data);
+    ``optional``: the :data:`OPTIONAL` panels to show as well (the lift loop, the estimator).
     The time cursor follows the newest data: the end of a finished flight."""
     prefixes = [p.rstrip("/") for p in prefixes]
     panels: list[rrb.Container | rrb.View] = []
     for panel, views in _TIME_SERIES:
+        if panel in OPTIONAL and panel not in optional:
+            continue
         if panel == "Stability" and named_values:
             views = (*views, _NAMED)
         panels.append(rrb.Vertical(

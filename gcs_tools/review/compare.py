@@ -33,14 +33,16 @@ def compare_rrd(dirs: Sequence[Path], rrd: Path, labels: Sequence[str] | None = 
     rec.send_recording_name("compare: " + ", ".join(d.name for d in dirs))
     taken: set[str] = set()
     used: list[str] = []
+    panels: set[str] = set()
     for i, d in enumerate(dirs):
         outcome, summary = sim_outcome(d)
         label = labels[i] if labels else run_label(d, summary, taken)
         used.append(label)
-        log_flight(rec, sim_series(d), spec_from_summary(summary), outcome, summary=summary,
-                   view=None, prefix=f"/{label}", label=label, run_index=i,
-                   source=f"gcs sim {d}", blueprint=False)
-    rec.send_blueprint(review_blueprint([f"/{x}" for x in used], with_3d=False))
+        panels |= log_flight(rec, sim_series(d), spec_from_summary(summary), outcome,
+                             summary=summary, view=None, prefix=f"/{label}", label=label,
+                             run_index=i, source=f"gcs sim {d}", blueprint=False).panels
+    rec.send_blueprint(review_blueprint([f"/{x}" for x in used], with_3d=False,
+                                        optional=sorted(panels)))
     rec.flush()
     rec.disconnect()
     return used
@@ -51,10 +53,12 @@ def compare_series_rrd(runs: Sequence[tuple[str, Series, FlightSpec | None, str]
     """Series in memory (label, series, spec, outcome) overlaid in one recording."""
     rec = new_recording("compare")
     rec.save(rrd)
+    panels: set[str] = set()
     for i, (label, series, spec, outcome) in enumerate(runs):
-        log_flight(rec, series, spec, outcome, view=None, prefix=f"/{label}", label=label,
-                   run_index=i, blueprint=False)
-    rec.send_blueprint(review_blueprint([f"/{r[0]}" for r in runs], with_3d=False))
+        panels |= log_flight(rec, series, spec, outcome, view=None, prefix=f"/{label}",
+                             label=label, run_index=i, blueprint=False).panels
+    rec.send_blueprint(review_blueprint([f"/{r[0]}" for r in runs], with_3d=False,
+                                        optional=sorted(panels)))
     rec.flush()
     rec.disconnect()
 

@@ -26,6 +26,7 @@ from gcs_tools.review.plots import (
     envelope_limits,
     excursion_stretches,
     excursion_text,
+    optional_panels,
     plot_columns,
     sim_time_ns,
 )
@@ -125,6 +126,7 @@ class FlightLogger:
         self._next_trail_t = 0.0
         self._trail = np.zeros((0, 4))  # t, x, y, z of trail samples
         self._sent: set[tuple[str, float, str, str]] = set()  # events and modes already out
+        self.panels: set[str] = set()  # the optional review panels logged so far
 
     def path(self, entity: str) -> str:
         return f"{self.prefix}/{entity}"
@@ -186,6 +188,7 @@ class FlightLogger:
             self._log_3d(series, t)
         if "envelope_mask" in series:
             self._log_excursions(t, series["envelope_mask"])
+        self.panels.update(optional_panels(series))
         self.rows += len(t)
         self.t_end_s = float(t[-1])
 
@@ -315,7 +318,8 @@ def log_flight(rec: rr.RecordingStream, series: Series, spec: FlightSpec | None,
                        envelope=spec.plant_config().envelope if spec is not None else None)
     if blueprint:
         rec.send_blueprint(review_blueprint([prefix], with_3d=view is not None, duration_s=(
-            spec.scenario.duration_s if spec is not None else None)))
+            spec.scenario.duration_s if spec is not None else None),
+            optional=optional_panels(series)))
     log.begin(run_properties(spec, source, summary))
     for batch in _batches(series, batch_s):
         log.log_series(batch)

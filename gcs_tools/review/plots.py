@@ -46,6 +46,9 @@ class Plot:
     needs: tuple[str, ...]
     widths: tuple[float, ...] | None = None
     """Line widths (default 1.6 each; references and limits thinner)."""
+    when: tuple[str, ...] = ()
+    """Logged only for a batch where one of these signals has a finite value (the lift loop:
+    a law that has a pitch demand; the estimator: mode mean or clearance); () always."""
 
 
 PLOTS: tuple[Plot, ...] = (
@@ -79,6 +82,27 @@ PLOTS: tuple[Plot, ...] = (
          ((255, 112, 67), (236, 64, 122), (102, 187, 106)), ("envelope_mask",)),
     Plot("stability/errors", ("e_h_m", "e_2u_m_s"), ((66, 165, 245), (239, 83, 80)),
          ("e_h_m", "e_2u_m_s")),
+    # the lift loop of the attitude laws (realistic-sea-skimming section 4)
+    Plot("lift/alpha_deg", ("alpha_c_deg (demand)", "alpha_deg"),
+         ((255, 255, 255), (255, 112, 67)), ("alpha_c_rad", "theta_c_rad", "gamma_rad",
+                                              "alpha_rad"), (1.2, 1.8), ("theta_c_rad",)),
+    Plot("lift/pitch_deg", ("theta_c_deg (demand)", "theta_f_deg (filtered)", "theta_deg"),
+         ((160, 160, 160), (255, 255, 255), (66, 165, 245)),
+         ("theta_c_rad", "theta_f_rad", "theta_rad"), (1.0, 1.2, 1.8), ("theta_c_rad",)),
+    Plot("lift/speed_m_s", ("V0_m_s (cruise speed)", "v_m_s"), ((255, 255, 255), (236, 64, 122)),
+         ("v_err_m_s", "v_m_s"), (1.2, 1.8), ("v_err_m_s",)),
+    Plot("lift/v_err_m_s", ("v_err_m_s (V0 - V)",), ((255, 202, 40),), ("v_err_m_s",),
+         None, ("v_err_m_s",)),
+    # the sea estimator of modes mean and clearance (section 5)
+    Plot("estimator/eta_m", ("eta_m (true surface)", "eta_radar_m (radar-seen)",
+                             "eta_est_m (estimator's wave)", "eta_mean_m (estimated mean)"),
+         ((38, 198, 218), (255, 112, 67), (171, 71, 188), (255, 255, 255)),
+         ("eta_m", "eta_radar_m", "eta_est_m", "eta_mean_m"), (1.2, 1.2, 1.2, 2.0),
+         ("eta_est_m",)),
+    Plot("estimator/hs_m", ("hs_est_m (4 std eta_est)",), ((255, 238, 88),), ("hs_est_m",),
+         None, ("eta_est_m",)),
+    Plot("estimator/height_mode", ("height_mode (0 follow, 1 mean, 2 clearance)",),
+         ((156, 204, 101),), ("height_mode",), None, ("eta_est_m",)),
 )
 """The review's time-series entities (relative to a run prefix) and what they need."""
 
@@ -158,8 +182,18 @@ def plot_columns(series: Series) -> list[tuple[Plot, NDArray[np.float64]]]:
     for p in PLOTS:
         if not all(k in series for k in p.needs):
             continue
+        if p.when and not any(np.isfinite(series[k]).any() for k in p.when):
+            continue
         s = series
-        if p.entity == "height/tracking_m":
+        if p.entity == "lift/alpha_deg":
+            # the law's own alpha_c (ndoab-lift, bs-lift), else its pitch demand as an angle
+            # of attack, theta_c - gamma (tecs, pid-lift)
+            alpha_c = np.where(np.isfinite(s["alpha_c_rad"]), s["alpha_c_rad"],
+                               s["theta_c_rad"] - s["gamma_rad"])
+            cols = [np.degrees(alpha_c), np.degrees(s["alpha_rad"])]
+        elif p.entity == "lift/speed_m_s":
+            cols = [s["v_m_s"] + s["v_err_m_s"], s["v_m_s"]]
+        elif p.entity == "height/tracking_m":
             cols = [s["h_d_m"] * (1.0 - BAND_FRACTION), s["h_d_m"] * (1.0 + BAND_FRACTION),
                     s["h_d_m"], s["h_m"]]  # h last: drawn on top
         elif p.entity == "envelope/excursions":
@@ -172,6 +206,18 @@ def plot_columns(series: Series) -> list[tuple[Plot, NDArray[np.float64]]]:
                     for k in p.needs]
         out.append((p, np.column_stack(cols)))
     return out
+
+
+OPTIONAL_PANELS: tuple[tuple[str, str], ...] = (("Lift loop", "theta_c_rad"),
+                                                 ("Sea estimator", "eta_est_m"))
+"""Review panels shown only for a flight that has their data: (panel, the signal that says
+so: a finite value somewhere)."""
+
+
+def optional_panels(series: Series) -> tuple[str, ...]:
+    """The :data:`OPTIONAL_PANELS` ``series`` has data for."""
+    return tuple(panel for panel, k in OPTIONAL_PANELS
+                 if k in series and bool(np.isfinite(series[k]).any()))
 
 
 def sim_time_ns(t_s: NDArray[np.float64]) -> NDArray[np.timedelta64]:

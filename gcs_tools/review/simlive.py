@@ -11,6 +11,7 @@ from typing import Any
 
 import rerun as rr
 
+from autopilot.laws import LAWS
 from gcs_tools.flight import FlightSpec
 from gcs_tools.review.blueprint import review_blueprint
 from gcs_tools.review.logger import (
@@ -27,6 +28,17 @@ from gcs_tools.review.simfiles import SimRecordTail, sim_outcome
 
 FINAL_FLUSH_TIMEOUT_S = 20.0
 """The longest the last flush of a flight's recording may take before it is given up."""
+
+
+def spec_panels(spec: FlightSpec) -> set[str]:
+    """The optional review panels a flight starts with: the lift loop for a law with a pitch
+    demand (the attitude laws), the estimator in mode mean or clearance."""
+    panels = set()
+    if "theta_c_rad" in LAWS[spec.controller].debug_fields:
+        panels.add("Lift loop")
+    if dict(spec.params).get("HGT_MODE", 0.0):
+        panels.add("Sea estimator")
+    return panels
 
 
 class SimRerun:
@@ -49,6 +61,7 @@ class SimRerun:
         self.rrd = out / "flight.rrd"
         self.tail = SimRecordTail(out)
         self.logger: FlightLogger | None = None
+        self._panels: set[str] = set()  # the optional panels of the layout sent
         self.server: subprocess.Popen[bytes] | None = None
         self.batches = 0
         self.error: BaseException | None = None
@@ -72,8 +85,8 @@ class SimRerun:
         if self.kind in ("connect", "serve"):
             sinks.insert(0, rr.GrpcSink(self.url))
         rec.set_sinks(*sinks)
-        rec.send_blueprint(review_blueprint([""], with_3d=self.view is not None,
-                                            duration_s=self.spec.scenario.duration_s))
+        self._panels = spec_panels(self.spec)
+        self._send_blueprint(rec)
         rec.send_recording_name(f"gcs sim {self.spec.key()}")
         waves = flight_waves(self.spec) if self.view is not None else None
         log = FlightLogger(rec, waves=waves, view=self.view,
@@ -81,10 +94,19 @@ class SimRerun:
         log.begin(run_properties(self.spec, f"gcs sim ({self.kind})", None))
         return log
 
+    def _send_blueprint(self, rec: rr.RecordingStream) -> None:
+        rec.send_blueprint(review_blueprint([""], with_3d=self.view is not None,
+                                            duration_s=self.spec.scenario.duration_s,
+                                            optional=sorted(self._panels)))
+
     def _pump(self, final: bool) -> None:
         s = self.tail.read(final)
         if s is not None and self.logger is not None:
             self.logger.log_series(s)
+            if not self.logger.panels <= self._panels:
+                # a law or mode changed in flight: its panel joins the layout
+                self._panels |= self.logger.panels
+                self._send_blueprint(self.logger.rec)
             log_progress(self.logger, self.spec)
             self.batches += 1
 
