@@ -24,6 +24,8 @@ from gcs_tools.flight import FlightSpec, fly, merged_series
 from seaskim.wire import DecodedSensors
 from sitl_plant.waves import sea_state, synthesize
 from tests.test_gcs_link import _Gcs, _of, _vehicle
+from tests.test_review import ENV, read_scalars
+from tests.test_review_sea import blueprint_names
 
 DT = 0.01
 
@@ -140,7 +142,7 @@ def test_height_mode_flag_two_process_equals_in_process(tmp_path: Path) -> None:
              "--sea-state", "6", "--controller", "ndoab-lift", "--height-mode", "mean"]
     r = subprocess.run([sys.executable, "-m", "gcs_tools", "sim", "--quiet", "--out",
                         str(tmp_path / "sim"), *flags], capture_output=True, text=True,
-                       timeout=180)
+                       timeout=180, env=ENV)
     assert r.returncode in (0, 4), r.stdout + r.stderr
     sim = merged_series(tmp_path / "sim")
     args = build_parser().parse_args(["fly", *flags])
@@ -159,3 +161,11 @@ def test_height_mode_flag_two_process_equals_in_process(tmp_path: Path) -> None:
         assert np.isfinite(sim[name][1:]).all(), name
     assert np.isnan(follow["eta_mean_m"]).all() and np.isnan(sim["ste_err_m2_s2"]).all()
     assert 0.9 < np.mean(sim["radar_valid"]) <= 1.0
+    # and the live review of the two-process flight (flight.rrd, fed while it flew) has the
+    # lift-loop and estimator entities, equal to the merged records, and their panels
+    rrd = tmp_path / "sim" / "flight.rrd"
+    _, eta = read_scalars(rrd, "/estimator/eta_m")
+    np.testing.assert_array_equal(eta[:, 3], sim["eta_mean_m"])
+    _, pitch = read_scalars(rrd, "/lift/pitch_deg")
+    np.testing.assert_array_equal(pitch[:, 0], np.degrees(sim["theta_c_rad"]))
+    assert {"Lift loop", "Sea estimator"} <= blueprint_names(rrd)
