@@ -1,9 +1,13 @@
 """In-process speed: real-time factor of a paper flight and microseconds per controller step.
 
     .venv/bin/python benchmarks/inprocess.py [--flights 3] [--json FILE]
+    .venv/bin/python benchmarks/inprocess.py --controller ndoab-lift --preset realistic \
+        --encounter head --sea-state 7 --json benchmarks/results/inprocess_ndoab-lift.json
 
-Prints a table and writes JSON with keys ``rtf`` (median over flights) and
-``controller_step_us``; goal RTF >= 500 (a 708 s flight at 100 Hz in under 1.5 s).
+The flight is what ``gcs fly`` flies with the same flags (seeds 0, 1, ...; by default the
+paper's: ndoab, paper preset, level 7, fixed encounter). Prints a table and writes JSON with
+keys ``rtf`` (median over flights) and ``controller_step_us`` (the same controller over that
+flight's sea); goal RTF >= 500 for the paper flight (708 s at 100 Hz in under 1.5 s).
 """
 
 from __future__ import annotations
@@ -20,16 +24,28 @@ import time
 from pathlib import Path
 
 from autopilot.control import Controller
-from autopilot.params import ParamSet, for_paper
 from autopilot.reference import PaperScenario
+from gcs_tools.commands import build_parser
+from gcs_tools.commands.fly import spec_from_args
 from gcs_tools.flight import FlightSpec, fly
 from seaskim import wire
 from sitl_plant.plant import Plant
 
 
-def controller_step_us(n: int = 70_800) -> float:
-    """Time Controller.update alone over a recorded level-7 sensor sequence."""
-    spec = FlightSpec()
+def flight_spec(args: argparse.Namespace, seed: int) -> FlightSpec:
+    """The flight ``gcs fly`` makes of the benchmark's flags, with ``seed``."""
+    words = ["fly", "--controller", args.controller, "--preset", args.preset,
+             "--sea-state", str(args.sea_state), "--seed", str(seed),
+             "--height-mode", args.height_mode]
+    if args.encounter:
+        words += ["--encounter", args.encounter]
+    return spec_from_args(build_parser().parse_args(words))
+
+
+def controller_step_us(n: int = 70_800, spec: FlightSpec | None = None) -> float:
+    """Time Controller.update alone over a recorded sensor sequence of ``spec``'s sea
+    (default: the paper flight, level 7), the plant held at trim (open loop)."""
+    spec = spec or FlightSpec()
     plant = Plant(spec.plant_config())
     sensors = []
     for k in range(2000):
@@ -39,7 +55,7 @@ def controller_step_us(n: int = 70_800) -> float:
             m.theta_rad, m.q_rad_s)))
         plant.set_actuators(plant.trim.thrust_n, plant.trim.elevator_rad)
         plant.advance()
-    ctrl = Controller(ParamSet(for_paper("ndoab", 7)))
+    ctrl = Controller(spec.param_set())
     ref = PaperScenario().reference()
     refs = [ref.at(s.t_s) for s in sensors]
     reps = n // len(sensors)
@@ -54,16 +70,26 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--flights", type=int, default=3)
     ap.add_argument("--json", type=Path, default=Path("benchmarks/results/inprocess.json"))
+    ap.add_argument("--controller", default="ndoab")
+    ap.add_argument("--preset", default="paper", choices=("paper", "realistic"))
+    ap.add_argument("--encounter", default=None, help="fixed | head | following (gcs fly's)")
+    ap.add_argument("--sea-state", type=int, default=7)
+    ap.add_argument("--height-mode", default="follow", choices=("follow", "mean", "clearance"))
     args = ap.parse_args()
     walls = []
+    outcomes = []
+    spec = flight_spec(args, 0)
     for i in range(args.flights):
-        r = fly(FlightSpec(seed=i))
+        r = fly(flight_spec(args, i))
         walls.append(r.wall_time_s)
+        outcomes.append(str(r.outcome))
     wall = statistics.median(walls)
-    rtf = 708.0 / wall
-    step_us = controller_step_us()
+    rtf = spec.scenario.duration_s / wall
+    step_us = controller_step_us(spec=spec)
     print("| metric | value |\n|---|---|")
-    print(f"| flights (708 s, 100 Hz, NDOAB, level 7) | {args.flights} |")
+    print(f"| flights ({spec.scenario.duration_s:g} s, 100 Hz, {spec.controller}, "
+          f"{spec.preset} {spec.encounter} level {spec.sea_level}, {args.height_mode}) | "
+          f"{args.flights} ({', '.join(outcomes)}) |")
     print(f"| wall per flight, median (s) | {wall:.3f} |")
     print(f"| wall per flight, all (s) | {', '.join(f'{w:.3f}' for w in walls)} |")
     print(f"| real-time factor (goal >= 500) | {rtf:.0f} |")
@@ -71,8 +97,9 @@ def main() -> None:
     print(f"| whole frame (us) | {1e6 * wall / 70_801:.2f} |")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps({"rtf": rtf, "controller_step_us": step_us,
-                                     "wall_s": walls, "frame_us": 1e6 * wall / 70_801},
-                                    indent=2))
+                                     "wall_s": walls, "frame_us": 1e6 * wall / 70_801,
+                                     "flight": spec.key(), "height_mode": args.height_mode,
+                                     "outcomes": outcomes}, indent=2))
 
 
 if __name__ == "__main__":

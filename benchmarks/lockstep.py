@@ -1,6 +1,10 @@
 """Two-process lockstep speed, measured side by side with the raw UDP floor in one run.
 
     .venv/bin/python benchmarks/lockstep.py [--duration 708] [--json FILE]
+    .venv/bin/python benchmarks/lockstep.py --controller ndoab-lift --preset realistic \
+        --encounter head --sea-state 7 --json benchmarks/results/lockstep_ndoab-lift.json
+
+The flights are ``gcs sim`` with these flags (default: the paper flight, ndoab, level 7).
 
 - ``udp_floor_us``: median round trip of a 300-byte datagram between two Python processes
   (blocking stdlib sockets on 127.0.0.1); ``udp_floor_spin_us`` the same with both sides
@@ -23,7 +27,9 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 
 def _recv(s: socket.socket, spin: bool) -> tuple[bytes, tuple[str, int]]:
@@ -65,26 +71,43 @@ def udp_floor_us(n: int = 20_000, spin: bool = False) -> float:
     return 1e6 * statistics.median(rtts)
 
 
-def sim(duration_s: float, physics_rate_hz: float) -> dict[str, float]:
+def sim(duration_s: float, physics_rate_hz: float, flags: Sequence[str] = ()
+        ) -> dict[str, Any]:
+    """One ``gcs sim`` flight (``flags`` pick the controller and sea; ``--rerun`` at its
+    default, as the earlier measurements)."""
     with tempfile.TemporaryDirectory() as d:
-        subprocess.run([sys.executable, "-m", "gcs_tools", "sim", "--quiet", "--out", d,
-                        "--duration", str(duration_s), "--physics-rate", str(physics_rate_hz)],
-                       check=True, stdout=subprocess.DEVNULL)
+        r = subprocess.run([sys.executable, "-m", "gcs_tools", "sim", "--quiet", "--out", d,
+                            "--duration", str(duration_s), "--physics-rate",
+                            str(physics_rate_hz), *flags],
+                           stdout=subprocess.DEVNULL)
+        if r.returncode not in (0, 4):  # 4: the flight ended early (impact, envelope, ...)
+            raise SystemExit(f"gcs sim failed with exit {r.returncode}")
         summary = json.loads((Path(d) / "summary.json").read_text())
         plant = json.loads((Path(d) / "plant_summary.json").read_text())
     return {"rtf": summary["rtf"], "exchange_us": plant["exchange_us_mean"],
-            "wall_s": summary["wall_time_s"], "retransmits": summary["retransmits"]}
+            "wall_s": summary["wall_time_s"], "retransmits": summary["retransmits"],
+            "outcome": summary.get("outcome")}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--duration", type=float, default=708.0)
     ap.add_argument("--json", type=Path, default=Path("benchmarks/results/lockstep.json"))
+    ap.add_argument("--controller", default="ndoab")
+    ap.add_argument("--preset", default="paper", choices=("paper", "realistic"))
+    ap.add_argument("--encounter", default=None, help="fixed | head | following (gcs sim's)")
+    ap.add_argument("--sea-state", type=int, default=7)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--height-mode", default="follow", choices=("follow", "mean", "clearance"))
     args = ap.parse_args()
+    flags = ["--controller", args.controller, "--preset", args.preset, "--sea-state",
+             str(args.sea_state), "--seed", str(args.seed), "--height-mode", args.height_mode]
+    if args.encounter:
+        flags += ["--encounter", args.encounter]
     floor = udp_floor_us()
     spin_floor = udp_floor_us(spin=True)
-    r100 = sim(args.duration, 100.0)
-    r1k = sim(args.duration, 1000.0)
+    r100 = sim(args.duration, 100.0, flags)
+    r1k = sim(args.duration, 1000.0, flags)
     floor_after = udp_floor_us()
     result = {"udp_floor_us": statistics.mean([floor, floor_after]),
               "udp_floor_spin_us": spin_floor,
@@ -92,7 +115,8 @@ def main() -> None:
               "rtf_1khz_physics": r1k["rtf"], "exchange_over_floor": 0.0,
               "sim_wall_s_100hz": r100["wall_s"], "sim_wall_s_1khz": r1k["wall_s"],
               "retransmits_100hz": r100["retransmits"], "duration_s": args.duration,
-              "udp_floor_us_before_after": [floor, floor_after]}
+              "udp_floor_us_before_after": [floor, floor_after], "flags": flags,
+              "outcome_100hz": r100["outcome"], "outcome_1khz": r1k["outcome"]}
     result["exchange_over_floor"] = result["exchange_us"] / result["udp_floor_us"]
     result["exchange_over_spin_floor"] = result["exchange_us"] / spin_floor
     print("| metric | value | goal |\n|---|---|---|")
