@@ -18,6 +18,7 @@ from autopilot.control import Controller, Sensors
 from autopilot.laws import LAWS
 from autopilot.params import ParamSet, for_paper
 from autopilot.reference import PaperScenario, RefPoint
+from autopilot.vehicle import DEBUG_EXTRA_COLUMNS
 from gcs_tools.flight import FlightSpec, fly, merged_series
 
 LIFT_LAWS = ("ndoab-lift", "bs-lift", "tecs", "pid-lift")
@@ -96,3 +97,9 @@ def test_sim_matches_inprocess(law: str, tmp_path: Path) -> None:
     assert len(sim["h_m"]) == len(ref["h_m"]) > 100
     assert np.max(np.abs(sim["h_m"] - ref["h_m"])) <= 1e-9
     assert np.max(np.abs(sim["theta_d_rad"] - ref["theta_d_rad"])) <= 1e-9
+    # the law's own Debug.extra, by name in both (the others NaN in both)
+    fields = LAWS[law].debug_fields
+    for name in DEBUG_EXTRA_COLUMNS:
+        np.testing.assert_allclose(sim[name], ref[name], rtol=0.0, atol=1e-9, err_msg=name)
+        assert np.isfinite(sim[name]).all() == (name in fields or name in (
+            "radar_valid", "height_mode")), name
