@@ -44,8 +44,11 @@ TABLE: tuple[Param, ...] = (
     _P("HGT_MODE", "", 0, len(HEIGHT_MODES) - 1, 0,
        "Height mode: " + ", ".join(f"{i}={n}" for i, n in enumerate(HEIGHT_MODES)),
        integer=True),
-    _P("HGT_CLR_K", "", 0.0, 5.0, 1.0,
-       "Clearance mode: h_d = max(h_cmd, H_MIN + HGT_CLR_K Hs_est), above the mean surface"),
+    # 1.25: the smallest of 0.5/0.75/1/1.25 that kept min clearance >= H_MIN on seeds
+    # 1000-1007 (not the study's), the floor binding (docs/paper-notes.md section 29)
+    _P("HGT_CLR_K", "", 0.0, 5.0, 1.25,
+       "Clearance mode: h_d = max(h_cmd, H_MIN + HGT_CLR_K Hs_est), above the mean surface "
+       "(chosen on seeds 1000-1007, paper-notes section 29)"),
     _P("HGT_MEAN_TAU", "s", 1.0, 1000.0, 30.0, "Sea estimator: mean-surface window"),
     _P("HGT_VAR_TAU", "s", 1.0, 1000.0, 120.0, "Sea estimator: variance (Hs) window"),
 )

@@ -27,16 +27,50 @@ LEVELS = (4, 5, 6, 7)
 ENCOUNTERS = ("head", "following")
 
 
+def table(out: Path) -> str:
+    """Markdown: the lowest min_clearance_m over laws and seeds for each k and case, the
+    flights below H_MIN (5 m) and the seeds flown (a flight flown twice counts once)."""
+    rows: dict[tuple[object, ...], dict[str, object]] = {}
+    for line in out.read_text().splitlines():
+        r = json.loads(line)
+        rows[(r["k"], r["final_h_m"], r["controller"], r["sea_level"], r["encounter"],
+              r["seed"])] = r
+    cases = [(lv, enc) for lv in LEVELS for enc in ENCOUNTERS]
+    head = "| k | h_cmd (m) | " + " | ".join(f"L{lv} {enc}" for lv, enc in cases) + \
+        " | lowest | flights below 5 m / flown | seeds |"
+    lines = [head, "|" + "---|" * (len(cases) + 5)]
+    for k, h in sorted({(key[0], key[1]) for key in rows}):
+        sel = [r for key, r in rows.items() if key[0] == k and key[1] == h]
+        cells = []
+        for lv, enc in cases:
+            v = [float(r["min_clearance_m"]) for r in sel  # type: ignore[arg-type]
+                 if r["sea_level"] == lv and r["encounter"] == enc]
+            cells.append(f"{min(v):.2f} ({len(v)})" if v else "-")
+        lows = [float(r["min_clearance_m"]) for r in sel]  # type: ignore[arg-type]
+        below = sum(x < 5.0 for x in lows)
+        seeds = sorted({int(r["seed"]) for r in sel})  # type: ignore[call-overload]
+        lines.append(f"| {k:g} | {h:g} | " + " | ".join(cells) +
+                     f" | **{min(lows):.2f}** | {below} / {len(sel)} | "
+                     f"{seeds[0]}-{seeds[-1]} |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
-    ap.add_argument("--k", type=float, nargs="+", required=True)
+    ap.add_argument("--table", action="store_true", help="print the table of OUT and exit")
+    ap.add_argument("--k", type=float, nargs="+")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1000, 1001])
     ap.add_argument("--final-h", type=float, default=15.0, help="hold height h_cmd (m)")
     ap.add_argument("--laws", nargs="+", default=list(LAWS))
     ap.add_argument("--levels", type=int, nargs="+", default=list(LEVELS))
     ap.add_argument("--encounters", nargs="+", default=list(ENCOUNTERS))
     a = ap.parse_args()
+    if a.table:
+        print(table(a.out))
+        return
+    if not a.k:
+        ap.error("--k is required (or --table)")
     done = set()
     if a.out.exists():
         for line in a.out.read_text().splitlines():

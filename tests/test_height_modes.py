@@ -21,6 +21,7 @@ from autopilot.vehicle import DEBUG_EXTRA_COLUMNS
 from gcs_tools.commands import build_parser
 from gcs_tools.commands.fly import spec_from_args
 from gcs_tools.flight import FlightSpec, fly, merged_series
+from gcs_tools.review.simfiles import write_sim_rrd
 from seaskim.wire import DecodedSensors
 from sitl_plant.waves import sea_state, synthesize
 from tests.test_gcs_link import _Gcs, _of, _vehicle
@@ -76,10 +77,12 @@ def _sensors(t: float, eta: float, h_cal: float = 20.0) -> DecodedSensors:
 
 
 def test_clearance_raises_h_d_with_the_estimated_sea() -> None:
-    """Given ndoab-lift in clearance mode (H_MIN 5 m, HGT_CLR_K 1) over a 2 m-amplitude
-    sinusoid (Hs ~ 5.66 m) and h_cmd = 8 m, when 300 s of samples are fed, then the debug
-    record shows mode 2, Hs_est ~ 5.66 m and h_d = H_MIN + Hs_est (> h_cmd); in mean mode
-    h_d stays h_cmd and the law sees h_cal - eta_mean."""
+    """Given ndoab-lift in clearance mode (H_MIN 5 m, HGT_CLR_K at its default) over a
+    2 m-amplitude sinusoid (Hs ~ 5.66 m) and h_cmd = 8 m, when 300 s of samples are fed, then
+    the debug record shows mode 2, Hs_est ~ 5.66 m and h_d = H_MIN + k Hs_est (> h_cmd); in
+    mean mode h_d stays h_cmd and the law sees h_cal - eta_mean."""
+    clr_k = ParamSet()["HGT_CLR_K"]
+    assert 1.0 <= clr_k <= 2.0  # the chosen default (docs/paper-notes.md section 29)
     for mode in (2, 1):
         ctrl = Controller(ParamSet(for_paper("ndoab-lift") | {"HGT_MODE": mode}))
         for k in range(30_001):
@@ -88,7 +91,7 @@ def test_clearance_raises_h_d_with_the_estimated_sea() -> None:
         assert dbg.height_mode == mode
         assert dbg.hs_est_m == pytest.approx(8.0 / math.sqrt(2.0), rel=0.05)
         if mode == 2:
-            assert dbg.h_d_m == pytest.approx(5.0 + dbg.hs_est_m, rel=1e-12)
+            assert dbg.h_d_m == pytest.approx(5.0 + clr_k * dbg.hs_est_m, rel=1e-12)
         else:
             assert dbg.h_d_m == 8.0
             assert dbg.e_h_m == pytest.approx(8.0 - (20.0 - dbg.eta_mean_m), rel=1e-12)
@@ -169,3 +172,8 @@ def test_height_mode_flag_two_process_equals_in_process(tmp_path: Path) -> None:
     _, pitch = read_scalars(rrd, "/lift/pitch_deg")
     np.testing.assert_array_equal(pitch[:, 0], np.degrees(sim["theta_c_rad"]))
     assert {"Lift loop", "Sea estimator"} <= blueprint_names(rrd)
+    # and so does `gcs review` of the finished folder (rebuilt from the records)
+    again = write_sim_rrd(tmp_path / "sim", None, tmp_path / "review.rrd", view=None)
+    _, hs = read_scalars(again, "/estimator/hs_m")
+    np.testing.assert_array_equal(hs[:, 0], sim["hs_est_m"])
+    assert {"Lift loop", "Sea estimator"} <= blueprint_names(again)
