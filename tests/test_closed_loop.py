@@ -87,9 +87,11 @@ def test_same_seed_same_trajectory_other_seed_different(ndoab_level7: FlightResu
     c = fly(spec.with_(seed=1))
     assert a.series.keys() == b.series.keys()
     for name in a.series:
-        assert np.array_equal(a.series[name], b.series[name]), name
+        # (equal_nan: the debug columns a paper law has no value for are NaN in both)
+        assert np.array_equal(a.series[name], b.series[name], equal_nan=True), name
         n = len(a.series[name])
-        assert np.array_equal(a.series[name], ndoab_level7.series[name][:n]), name
+        assert np.array_equal(a.series[name], ndoab_level7.series[name][:n],
+                              equal_nan=True), name
     assert float(np.max(np.abs(a.series["eta_m"] - c.series["eta_m"]))) > 0.5
     assert float(np.max(np.abs(a.series["h_cal_m"] - c.series["h_cal_m"]))) > 1e-3
     assert not np.array_equal(a.series["thrust_n"], c.series["thrust_n"])

@@ -69,7 +69,7 @@ def test_follow_mode_is_the_paper_behaviour() -> None:
                       scenario=PaperScenario(duration_s=60.0))
     a, b = fly(spec).series, fly(spec.with_(params=(("HGT_MODE", 0.0),))).series
     for name in a:
-        assert np.array_equal(a[name], b[name]), name
+        assert np.array_equal(a[name], b[name], equal_nan=True), name
 
 
 def _sensors(t: float, eta: float, h_cal: float = 20.0) -> DecodedSensors:
