@@ -11,10 +11,13 @@ import pytest
 from rerun.chunk import RrdReader
 
 from autopilot.reference import PaperScenario
+from autopilot.vehicle import DEBUG_COLUMNS
 from gcs_tools.flight import FlightResult, FlightSpec, fly
 from gcs_tools.review.blueprint import OPTIONAL, PANELS
 from gcs_tools.review.logger import log_result, new_recording
-from gcs_tools.review.simlive import spec_panels
+from gcs_tools.review.simlive import SimRerun, spec_panels
+from seaskim.records import RecordWriter
+from sitl_plant.process import TRUTH_COLUMNS
 from tests.test_review import _analytics_off, read_scalars  # noqa: F401
 from tests.test_review_sea import blueprint_names
 
@@ -99,3 +102,42 @@ def test_spec_panels_for_a_live_flight() -> None:
     assert spec_panels(FlightSpec(controller="tecs")) == {"Lift loop"}
     assert spec_panels(FlightSpec(controller="pid", params=(("HGT_MODE", 2.0),))) == {
         "Sea estimator"}
+
+
+def test_live_review_adds_the_lift_panel_when_the_law_changes_in_flight(tmp_path: Path) -> None:
+    """Given a live gcs sim review of a paper-law flight (no optional panel at start), when
+    the autopilot's rows start carrying a pitch demand (CTRL_TYPE changed to an attitude law),
+    then the layout is sent again with the Lift loop panel, and the lift entities are written
+    from that frame on only."""
+    n, switch = 400, 250
+    stamps = np.arange(n) * 10_000.0
+    truth = {c: np.zeros(n) for c in TRUTH_COLUMNS}
+    truth["time_usec"], truth["t_s"] = stamps, stamps * 1e-6
+    truth["v_m_s"] = np.full(n, 25.0)
+    dbg = {c: np.full(n, np.nan) for c in DEBUG_COLUMNS}
+    dbg["time_usec"] = stamps
+    for name in ("theta_c_rad", "theta_f_rad", "v_err_m_s"):
+        dbg[name][switch:] = 0.01
+    tw = RecordWriter(tmp_path / "plant_truth", TRUTH_COLUMNS)
+    dw = RecordWriter(tmp_path / "autopilot_debug", DEBUG_COLUMNS)
+    live = SimRerun(tmp_path, FlightSpec(controller="ndoab",
+                                         scenario=PaperScenario(duration_s=4.0)), view=None)
+    live.logger = live._setup()
+    for lo, hi in ((0, switch), (switch, n)):  # two batches: before and after the change
+        for i in range(lo, hi):
+            tw.append([truth[c][i] for c in TRUTH_COLUMNS])
+            dw.append([dbg[c][i] for c in DEBUG_COLUMNS])
+        tw.flush()
+        dw.flush()
+        live._pump(final=hi == n)
+    tw.close()
+    dw.close()
+    live.logger.rec.flush()
+    live.logger.rec.disconnect()
+    rrd = tmp_path / "flight.rrd"
+    # the layout at start and the one sent again (the file keeps both; the newer is active)
+    assert len(RrdReader(rrd).blueprints()) == 2
+    assert {"Lift loop" in blueprint_names(rrd, i) for i in (0, 1)} == {False, True}
+    t, pitch = read_scalars(rrd, "/lift/pitch_deg")
+    assert t[0] == round(stamps[switch] * 1e3) and len(t) == n - switch
+    assert np.allclose(pitch[:, 0], np.degrees(0.01))
