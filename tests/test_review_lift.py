@@ -111,10 +111,10 @@ def test_live_review_adds_the_lift_panel_when_the_law_changes_in_flight(tmp_path
     from that frame on only."""
     n, switch = 400, 250
     stamps = np.arange(n) * 10_000.0
-    truth = {c: np.zeros(n) for c in TRUTH_COLUMNS}
+    truth: dict[str, np.ndarray] = {c: np.zeros(n) for c in TRUTH_COLUMNS}
     truth["time_usec"], truth["t_s"] = stamps, stamps * 1e-6
     truth["v_m_s"] = np.full(n, 25.0)
-    dbg = {c: np.full(n, np.nan) for c in DEBUG_COLUMNS}
+    dbg: dict[str, np.ndarray] = {c: np.full(n, np.nan) for c in DEBUG_COLUMNS}
     dbg["time_usec"] = stamps
     for name in ("theta_c_rad", "theta_f_rad", "v_err_m_s"):
         dbg[name][switch:] = 0.01
