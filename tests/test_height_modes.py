@@ -17,12 +17,16 @@ from autopilot.gcs_link import GcsLink
 from autopilot.params import ParamSet, for_paper
 from autopilot.reference import PaperScenario, RefPoint
 from autopilot.sea_estimator import SeaEstimator, SeaEstimatorParams
+from autopilot.vehicle import DEBUG_EXTRA_COLUMNS
 from gcs_tools.commands import build_parser
 from gcs_tools.commands.fly import spec_from_args
 from gcs_tools.flight import FlightSpec, fly, merged_series
+from gcs_tools.review.simfiles import write_sim_rrd
 from seaskim.wire import DecodedSensors
 from sitl_plant.waves import sea_state, synthesize
 from tests.test_gcs_link import _Gcs, _of, _vehicle
+from tests.test_review import ENV, read_scalars
+from tests.test_review_sea import blueprint_names
 
 DT = 0.01
 
@@ -65,7 +69,7 @@ def test_follow_mode_is_the_paper_behaviour() -> None:
                       scenario=PaperScenario(duration_s=60.0))
     a, b = fly(spec).series, fly(spec.with_(params=(("HGT_MODE", 0.0),))).series
     for name in a:
-        assert np.array_equal(a[name], b[name]), name
+        assert np.array_equal(a[name], b[name], equal_nan=True), name
 
 
 def _sensors(t: float, eta: float, h_cal: float = 20.0) -> DecodedSensors:
@@ -73,10 +77,12 @@ def _sensors(t: float, eta: float, h_cal: float = 20.0) -> DecodedSensors:
 
 
 def test_clearance_raises_h_d_with_the_estimated_sea() -> None:
-    """Given ndoab-lift in clearance mode (H_MIN 5 m, HGT_CLR_K 1) over a 2 m-amplitude
-    sinusoid (Hs ~ 5.66 m) and h_cmd = 8 m, when 300 s of samples are fed, then the debug
-    record shows mode 2, Hs_est ~ 5.66 m and h_d = H_MIN + Hs_est (> h_cmd); in mean mode
-    h_d stays h_cmd and the law sees h_cal - eta_mean."""
+    """Given ndoab-lift in clearance mode (H_MIN 5 m, HGT_CLR_K at its default) over a
+    2 m-amplitude sinusoid (Hs ~ 5.66 m) and h_cmd = 8 m, when 300 s of samples are fed, then
+    the debug record shows mode 2, Hs_est ~ 5.66 m and h_d = H_MIN + k Hs_est (> h_cmd); in
+    mean mode h_d stays h_cmd and the law sees h_cal - eta_mean."""
+    clr_k = ParamSet()["HGT_CLR_K"]
+    assert 1.0 <= clr_k <= 2.0  # the chosen default (docs/paper-notes.md section 29)
     for mode in (2, 1):
         ctrl = Controller(ParamSet(for_paper("ndoab-lift") | {"HGT_MODE": mode}))
         for k in range(30_001):
@@ -85,7 +91,7 @@ def test_clearance_raises_h_d_with_the_estimated_sea() -> None:
         assert dbg.height_mode == mode
         assert dbg.hs_est_m == pytest.approx(8.0 / math.sqrt(2.0), rel=0.05)
         if mode == 2:
-            assert dbg.h_d_m == pytest.approx(5.0 + dbg.hs_est_m, rel=1e-12)
+            assert dbg.h_d_m == pytest.approx(5.0 + clr_k * dbg.hs_est_m, rel=1e-12)
         else:
             assert dbg.h_d_m == 8.0
             assert dbg.e_h_m == pytest.approx(8.0 - (20.0 - dbg.eta_mean_m), rel=1e-12)
@@ -139,7 +145,7 @@ def test_height_mode_flag_two_process_equals_in_process(tmp_path: Path) -> None:
              "--sea-state", "6", "--controller", "ndoab-lift", "--height-mode", "mean"]
     r = subprocess.run([sys.executable, "-m", "gcs_tools", "sim", "--quiet", "--out",
                         str(tmp_path / "sim"), *flags], capture_output=True, text=True,
-                       timeout=180)
+                       timeout=180, env=ENV)
     assert r.returncode in (0, 4), r.stdout + r.stderr
     sim = merged_series(tmp_path / "sim")
     args = build_parser().parse_args(["fly", *flags])
@@ -150,3 +156,24 @@ def test_height_mode_flag_two_process_equals_in_process(tmp_path: Path) -> None:
     assert len(sim["h_m"]) == len(ref["h_m"]) > 100
     assert np.max(np.abs(sim["h_m"] - ref["h_m"])) <= 1e-9
     assert np.max(np.abs(follow["h_m"] - ref["h_m"])) > 0.1
+    # the debug record's new columns (issue 11): the same in both, filled where they should be
+    for name in DEBUG_EXTRA_COLUMNS:
+        np.testing.assert_allclose(sim[name], ref[name], rtol=0.0, atol=1e-9, err_msg=name)
+    assert np.all(sim["height_mode"] == 1.0) and np.all(follow["height_mode"] == 0.0)
+    for name in ("eta_est_m", "eta_mean_m", "hs_est_m", "theta_c_rad", "alpha_c_rad"):
+        assert np.isfinite(sim[name][1:]).all(), name
+    assert np.isnan(follow["eta_mean_m"]).all() and np.isnan(sim["ste_err_m2_s2"]).all()
+    assert 0.9 < np.mean(sim["radar_valid"]) <= 1.0
+    # and the live review of the two-process flight (flight.rrd, fed while it flew) has the
+    # lift-loop and estimator entities, equal to the merged records, and their panels
+    rrd = tmp_path / "sim" / "flight.rrd"
+    _, eta = read_scalars(rrd, "/estimator/eta_m")
+    np.testing.assert_array_equal(eta[:, 3], sim["eta_mean_m"])
+    _, pitch = read_scalars(rrd, "/lift/pitch_deg")
+    np.testing.assert_array_equal(pitch[:, 0], np.degrees(sim["theta_c_rad"]))
+    assert {"Lift loop", "Sea estimator"} <= blueprint_names(rrd)
+    # and so does `gcs review` of the finished folder (rebuilt from the records)
+    again = write_sim_rrd(tmp_path / "sim", None, tmp_path / "review.rrd", view=None)
+    _, hs = read_scalars(again, "/estimator/hs_m")
+    np.testing.assert_array_equal(hs[:, 0], sim["hs_est_m"])
+    assert {"Lift loop", "Sea estimator"} <= blueprint_names(again)
