@@ -2,13 +2,15 @@
 path (local process pool on all cores, JSONL store per flight), plus a cProfile of one flight.
 
     .venv/bin/python benchmarks/campaign.py [--flights 16] [--repeats 3] [--jobs N] \
-        [--json benchmarks/results/campaign.json]
+        [--realistic] [--json benchmarks/results/campaign.json]
 
 Prints a table and the profile's top functions and writes JSON with ``flights_per_hour`` (the
 best of the repeats: the least disturbed by other jobs), the median of the repeats and a
-CPU-bound figure (jobs x 3600 s / the workers' CPU seconds per flight); goal >= 5,000
-flights/hour on 2 cores. The load average before and after each repeat is recorded: on a
-machine that other jobs share, wall-clock figures vary by a factor of several.
+CPU-bound figure (jobs x 3600 s / the workers' CPU seconds per flight); goal >= 20,000
+paper flights/hour on 2 cores (issue 14). ``--realistic``: realistic head seas at level 5
+with the preset's 40 deg footprint radar (goal >= 10,000). The load average before and
+after each repeat is recorded: on a machine that other jobs share, wall-clock figures vary
+by a factor of several.
 """
 
 from __future__ import annotations
@@ -30,7 +32,8 @@ from autopilot.reference import PaperScenario
 from gcs_tools.experiments import CampaignSpec, Scenario, fly_all, grid_rows, local_pool
 from gcs_tools.flight import FlightSpec, fly
 
-GOAL_FLIGHTS_PER_HOUR = 5000.0
+GOAL_FLIGHTS_PER_HOUR = 20000.0
+GOAL_REALISTIC_FLIGHTS_PER_HOUR = 10000.0
 
 
 def profile_one_flight(top: int) -> tuple[float, list[dict[str, Any]]]:
@@ -79,10 +82,15 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3,
                     help="campaigns to run; flights_per_hour is the best (least disturbed)")
     ap.add_argument("--top", type=int, default=15, help="profile rows to show")
+    ap.add_argument("--realistic", action="store_true",
+                    help="realistic head seas, level 5, 40 deg footprint (default: the paper's)")
     ap.add_argument("--json", type=Path, default=Path("benchmarks/results/campaign.json"))
     args = ap.parse_args()
     jobs = args.jobs or os.cpu_count() or 1
-    spec = CampaignSpec(controllers=("ndoab",), sea_levels=(7,), seeds=tuple(range(args.flights)),
+    level, condition = (5, ("realistic", "head")) if args.realistic else (7, ("paper", "fixed"))
+    goal = GOAL_REALISTIC_FLIGHTS_PER_HOUR if args.realistic else GOAL_FLIGHTS_PER_HOUR
+    spec = CampaignSpec(controllers=("ndoab",), sea_levels=(level,), conditions=(condition,),
+                        seeds=tuple(range(args.flights)),
                         scenarios=(Scenario(profile=PaperScenario(duration_s=708.0)),))
     repeats = [measure(spec, jobs) for _ in range(args.repeats)]
     best = max(repeats, key=lambda r: r["flights_per_hour"])
@@ -93,9 +101,10 @@ def main() -> None:
         "flights_per_hour_median_of_repeats": statistics.median(
             r["flights_per_hour"] for r in repeats),
         "cpu_bound_flights_per_hour": cpu_fph,
-        "goal_flights_per_hour": GOAL_FLIGHTS_PER_HOUR, "flights": args.flights, "jobs": jobs,
+        "goal_flights_per_hour": goal, "flights": args.flights, "jobs": jobs,
         "repeats": repeats,
-        "scenario": "paper preset, fixed encounter, sea level 7, ndoab, 708 s at 100 Hz",
+        "scenario": (f"{condition[0]} preset, {condition[1]} encounter, sea level {level}, "
+                     "ndoab, 708 s at 100 Hz"),
         "cpu_count": os.cpu_count(), "python": platform.python_version(),
         "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "profiled_flight_wall_s": profile_wall, "profile_top_tottime": top,
@@ -113,7 +122,7 @@ def main() -> None:
               f"{' / '.join(f'{x:.2f}' for x in r['loadavg_after'])} |")
     print(f"\nflights/hour: best {best['flights_per_hour']:,.0f}, median "
           f"{result['flights_per_hour_median_of_repeats']:,.0f} (goal "
-          f"{GOAL_FLIGHTS_PER_HOUR:,.0f}); if every process had a core to itself "
+          f"{goal:,.0f}); if every process had a core to itself "
           f"({jobs} x 3600 s / worker CPU s per flight): {cpu_fph:,.0f}")
     print(f"one flight under cProfile: {profile_wall:.2f} s")
     print(f"\ncProfile of one flight, top {args.top} by own time:\n")

@@ -7,7 +7,7 @@
 The flight is what ``gcs fly`` flies with the same flags (seeds 0, 1, ...; by default the
 paper's: ndoab, paper preset, level 7, fixed encounter). Prints a table and writes JSON with
 keys ``rtf`` (median over flights) and ``controller_step_us`` (the same controller over that
-flight's sea); goal RTF >= 500 for the paper flight (708 s at 100 Hz in under 1.5 s).
+flight's sea); goal RTF >= 3000 for the paper flight (issue 14: 708 s at 100 Hz in under 0.24 s).
 """
 
 from __future__ import annotations
@@ -92,7 +92,7 @@ def main() -> None:
           f"{args.flights} ({', '.join(outcomes)}) |")
     print(f"| wall per flight, median (s) | {wall:.3f} |")
     print(f"| wall per flight, all (s) | {', '.join(f'{w:.3f}' for w in walls)} |")
-    print(f"| real-time factor (goal >= 500) | {rtf:.0f} |")
+    print(f"| real-time factor (goal >= 3000 for the paper flight) | {rtf:.0f} |")
     print(f"| controller step (us) | {step_us:.2f} |")
     print(f"| whole frame (us) | {1e6 * wall / 70_801:.2f} |")
     args.json.parent.mkdir(parents=True, exist_ok=True)

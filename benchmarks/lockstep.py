@@ -13,7 +13,7 @@ The flights are ``gcs sim`` with these flags (default: the paper flight, ndoab, 
   the autopilot's reply (both codecs, the controller, two UDP hops).
 - ``rtf_100hz``: real-time factor of the paper flight through `gcs sim` (100 Hz physics and
   control); ``rtf_1khz_physics``: the same with 1 kHz physics, 100 Hz control.
-Goals: rtf_100hz >= 100, exchange_us <= 4 x udp_floor_us.
+Goals (issue 14): rtf_100hz >= 250, exchange_us <= 3 x udp_floor_spin_us.
 """
 
 from __future__ import annotations
@@ -125,8 +125,8 @@ def main() -> None:
           f"<= {4 * result['udp_floor_us']:.1f} |")
     print(f"| exchange / floor | {result['exchange_over_floor']:.2f} | <= 4 |")
     print(f"| udp_floor_spin_us (both busy-wait, as the SITL) | {spin_floor:.1f} | |")
-    print(f"| exchange / spin floor | {result['exchange_over_spin_floor']:.2f} | |")
-    print(f"| rtf_100hz | {result['rtf_100hz']:.0f} | >= 100 |")
+    print(f"| exchange / spin floor | {result['exchange_over_spin_floor']:.2f} | <= 3 |")
+    print(f"| rtf_100hz | {result['rtf_100hz']:.0f} | >= 250 |")
     print(f"| rtf_1khz_physics | {result['rtf_1khz_physics']:.0f} | |")
     print(f"| retransmits (100 Hz run) | {result['retransmits_100hz']} | |")
     args.json.parent.mkdir(parents=True, exist_ok=True)
