@@ -28,8 +28,11 @@ def _series() -> dict[str, np.ndarray]:
     elev = np.zeros(n)
     elev[10] = math.radians(1.0)  # a 1 deg blip: rate +-2 deg/s on two of 19 intervals
     thrust = np.linspace(0.0, 38.0, n)
-    return {"t_s": t, "eta_m": eta, "h_m": h, "h_d_m": h, "envelope_mask": mask,
-            "load_factor": load, "elevator_rad": elev, "thrust_n": thrust}
+    h_d = np.full(n, 15.0)
+    h_cal = h_d + np.where(t >= 4.0, np.tile([0.3, -0.4], n // 2), 9.0)  # 9 m before the hold
+    return {"t_s": t, "eta_m": eta, "h_m": h, "h_d_m": h_d, "h_cal_m": h_cal,
+            "envelope_mask": mask, "load_factor": load, "elevator_rad": elev,
+            "thrust_n": thrust}
 
 
 def test_sea_metrics_on_a_hand_made_series() -> None:
@@ -41,6 +44,7 @@ def test_sea_metrics_on_a_hand_made_series() -> None:
     assert m["load_factor_rms"] == pytest.approx(math.sqrt((9.0 + 19.0) / 20.0))
     assert m["elevator_rate_rms_deg_s"] == pytest.approx(math.sqrt(2 * 4.0 / 19))
     assert m["mean_thrust_n"] == pytest.approx(19.0)
+    assert m["mean_surface_rmse_m"] == pytest.approx(math.sqrt((0.09 + 0.16) / 2.0))
     assert tuple(m) == SEA_METRIC_KEYS
 
 

@@ -25,7 +25,7 @@ H_MIN_DEFAULT_M = 5.0
 
 SEA_METRIC_KEYS = ("level_flight_rmse_m", "min_clearance_m", "below_clearance_frac",
                    "envelope_excursion_frac", "load_factor_rms", "elevator_rate_rms_deg_s",
-                   "mean_thrust_n")
+                   "mean_thrust_n", "mean_surface_rmse_m")
 """The section-6 metrics, in the order summaries and rows list them."""
 
 _AIRFRAME = AirframeParams()
@@ -64,6 +64,10 @@ def sea_metrics(series: dict[str, NDArray[np.float64]], hold_from_s: float,
     - ``load_factor_rms``: RMS of n = L / (m g), whole flight (1.0 in level flight).
     - ``elevator_rate_rms_deg_s``: RMS rate of the applied elevator (deg/s).
     - ``mean_thrust_n``: mean applied thrust (N).
+    - ``mean_surface_rmse_m``: RMS of ``h_cal - h_d`` for ``t >= hold_from_s``: the error of
+      the height above the mean sea surface (the waves' mean is 0), what height modes mean
+      and clearance hold (``rmse_m`` is the error above the local surface, the follow
+      mode's objective; in clearance mode this is against h_d, not a raised floor).
     """
     t = series["t_s"]
     hold = t >= hold_from_s
@@ -79,6 +83,7 @@ def sea_metrics(series: dict[str, NDArray[np.float64]], hold_from_s: float,
         "load_factor_rms": _rms(series["load_factor"]),
         "elevator_rate_rms_deg_s": math.degrees(_rms(rate)) if len(rate) else math.nan,
         "mean_thrust_n": float(np.mean(series["thrust_n"])) if some else math.nan,
+        "mean_surface_rmse_m": _rms(series["h_cal_m"][hold] - series["h_d_m"][hold]),
     }
 
 
