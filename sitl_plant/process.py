@@ -109,12 +109,30 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
           + (f"paced x{opts.speed:g}" if opts.speed else "lockstep"), file=log, flush=True)
     last_reply_wall = time.monotonic()
 
-    def send(d: bytes) -> None:
+    # Written after the next frame's sensors are sent, while the autopilot computes (off the
+    # lockstep's critical path): the last frame's truth row and the replies it received
+    # (each with its receive time); the loop's end writes what is left.
+    pending_truth: tuple[float, ...] | None = None
+    pending_replies: list[tuple[bytes, int]] = []
+
+    def write_pending() -> None:
+        nonlocal pending_truth
+        if truth is not None and pending_truth is not None:
+            truth.append(pending_truth)
+        pending_truth = None
+        if tlog is not None:
+            for d, t_us in pending_replies:
+                tlog.write_datagram(d, t_us)
+        pending_replies.clear()
+
+    def send(d: bytes, new_frame: bool = False) -> None:
         for x in faults.process(d):
             try:
                 sock.send(x)
             except ConnectionRefusedError:
                 pass  # nobody on the autopilot's port (yet, or any more): link-loss rules
+        if new_frame:
+            write_pending()  # the last frame's, before this datagram in the tlog
         if tlog is not None:
             tlog.write_datagram(d)
 
@@ -131,7 +149,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
             m = plant.measure()
             datagram = link.offer(k, m)
             t_send = time.perf_counter()
-            send(datagram)
+            send(datagram, new_frame=True)
             deadline = t_wall0 + (k + 1) * frame_wall_s if opts.speed else None
             reply = None
             sent_at = time.monotonic()
@@ -164,7 +182,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
                     continue
                 for d in in_faults.process(data):
                     if tlog is not None:
-                        tlog.write_datagram(d)
+                        pending_replies.append((d, time.time_ns() // 1000))
                     got = link.accept(d)
                     if got is not None:
                         reply = got
@@ -176,10 +194,11 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
                 plant.set_actuators(*reply)
             if truth is not None:
                 tr, st = plant.truth(), plant.state
-                truth.append((k * frame_us, tr.t_s, tr.h_m, tr.h_cal_m, tr.eta_m, tr.eta_dot_m_s,
-                              tr.d_m_s2, tr.thrust_n, tr.elevator_rad, st.theta_rad, st.q_rad_s,
-                              st.v_m_s, st.theta_rad - st.gamma_rad, st.gamma_rad, st.x_m,
-                              tr.eta_radar_m, tr.load_factor, tr.envelope_mask))
+                pending_truth = (k * frame_us, tr.t_s, tr.h_m, tr.h_cal_m, tr.eta_m,
+                                 tr.eta_dot_m_s, tr.d_m_s2, tr.thrust_n, tr.elevator_rad,
+                                 st.theta_rad, st.q_rad_s, st.v_m_s, st.theta_rad - st.gamma_rad,
+                                 st.gamma_rad, st.x_m, tr.eta_radar_m, tr.load_factor,
+                                 tr.envelope_mask)
             if plant.impacted:
                 outcome, code = "impact", EXIT_IMPACT
                 print(f"sitl-plant: IMPACT with the sea surface at t = {plant.t_s:.2f} s",
@@ -213,6 +232,11 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     finally:
         wall = time.perf_counter() - t_wall0
         sock.close()
+        try:
+            write_pending()
+        except RecordWriteError as e:
+            if write_error is None:
+                outcome, code, write_error = Outcome.OUTPUT_ERROR, EXIT_OUTPUT, e
         for w in (truth, tlog):
             if w is not None:
                 try:
