@@ -19,7 +19,7 @@ from autopilot.vehicle import DEBUG_COLUMNS, PlantLinkEndpoint, Vehicle, debug_e
 from seaskim.outcomes import ExitCode
 from seaskim.procutil import EXIT_OUTPUT, STOP, write_text_atomic
 from seaskim.records import RecordWriteError, RecordWriter
-from seaskim.wire import LinkSigning
+from seaskim.wire import LinkSigning, warm_up
 
 EXIT_OK, EXIT_USAGE, EXIT_LINK_LOST = ExitCode.OK, ExitCode.USAGE, ExitCode.LINK_LOST
 
@@ -85,6 +85,10 @@ class PeerTable:
 
     def addresses(self) -> list[tuple[str, int]]:
         return self.fixed + [a for a in self.seen_at if a not in self.fixed]
+
+
+COMPILE_NOTE_S = 2.0
+"""A warm-up longer than this was the compiler at work: say so (the first run of an install)."""
 
 
 def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | None = None) -> int:
@@ -178,6 +182,15 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
         if gcs_sock is not None:
             gcs_sock.close()
         return EXIT_OUTPUT
+    # compile (or load from numba's cache) the link's codec and the reference before READY:
+    # the first frame of a fresh install must not wait for the compiler and time out
+    t_warm = time.perf_counter()
+    warm_up()
+    vehicle.reference.at(0.0)
+    compile_s = time.perf_counter() - t_warm
+    if compile_s > COMPILE_NOTE_S:
+        print(f"autopilot: compiled the link codec in {compile_s:.0f} s (once after an install "
+              "or an update: numba caches it)", file=log, flush=True)
     host, port = plant_sock.getsockname()
     gcs_addr = "none"
     if gcs_sock is not None:

@@ -459,3 +459,22 @@ def decode_actuator_datagram(data: bytes, counters: LinkCounters,
     if not found:
         return None
     return ActuatorWire(int(t), c0, c1)
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) every compiled path of the plant link once: both
+    messages encoded and decoded, unsigned and signed, and the rounding both ways. A process
+    calls it before it takes part in the lockstep, so that the first exchange of a fresh
+    install does not wait for the compiler (seconds) and time out. Returns the seconds it
+    took (~0.3 s with a warm cache)."""
+    t0 = time.perf_counter()
+    counters = LinkCounters()
+    w = sensor_wire(10_000, 15.0, -0.1, 250.0, 15.5, 25.0, 0.01, 0.07, 0.001)
+    decode_sensors(w)
+    a = actuator_wire(10_000, 300.0, 0.01)
+    decode_actuators(a)
+    for signing in (None, LinkSigning(bytes(32), timestamp=1)):
+        check = LinkSigning(bytes(32), timestamp=0) if signing is not None else None
+        decode_sensor_datagram(encode_sensors(w, 0, 1, 1, signing), counters, 1, check)
+        decode_actuator_datagram(encode_actuators(a, 0, 1, 1, signing), counters, 1, check)
+    return time.perf_counter() - t0

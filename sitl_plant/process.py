@@ -20,7 +20,7 @@ from seaskim.outcomes import ExitCode, Outcome
 from seaskim.procutil import EXIT_OUTPUT, STOP, write_text_atomic
 from seaskim.records import RecordWriteError, RecordWriter
 from seaskim.tlog import TlogWriter
-from seaskim.wire import LinkSigning, frame_period_us
+from seaskim.wire import LinkSigning, frame_period_us, warm_up
 from sitl_plant.lockstep import PlantLockstep
 from sitl_plant.plant import Plant, PlantConfig
 
@@ -56,6 +56,10 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     log = sys.stderr if log is None else log  # at call time: stderr may have been replaced
     stop = STOP.install()  # a signal only sets the flag; the frame in progress completes
     plant = Plant(config)
+    compile_s = warm_up_frame(config)
+    if compile_s > COMPILE_NOTE_S:
+        print(f"sitl-plant: compiled the flight core in {compile_s:.0f} s (once after an "
+              "install or an update: numba caches it)", file=log, flush=True)
     frame_us = frame_period_us(config.sensor_rate_hz)
     # a fresh session id per process run tells the autopilot that a new simulation started
     link = PlantLockstep(frame_us, opts.sysid, PLANT_COMPID, opts.sysid,
@@ -268,6 +272,24 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
           f"({summary['rtf']:.0f}x), {k + 1} frames, {link.stats.retransmits} retransmits, "
           f"{link.stats.counters.dropped} dropped datagrams", file=log, flush=True)
     return code
+
+
+COMPILE_NOTE_S = 2.0
+"""A warm-up longer than this was the compiler at work: say so (the first run of an install)."""
+
+
+def warm_up_frame(config: PlantConfig) -> float:
+    """Compile (or load from numba's cache) every compiled function of a frame before the
+    lockstep starts, on a throwaway twin of the plant (its own random streams: the flight's
+    are untouched) and the link's codec; returns the seconds it took."""
+    t0 = time.perf_counter()
+    twin = Plant(config)
+    twin.measure()
+    twin.set_actuators(twin.trim.thrust_n, twin.trim.elevator_rad)
+    twin.truth()
+    twin.advance()
+    warm_up()
+    return time.perf_counter() - t0
 
 
 SPIN_BUDGET_S = 300e-6
