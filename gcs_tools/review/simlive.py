@@ -6,9 +6,11 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import rerun as rr
 
 from gcs_tools.flight import FlightSpec
@@ -21,6 +23,7 @@ from gcs_tools.review.logger import (
     run_properties,
 )
 from gcs_tools.review.nice import lower_priority
+from gcs_tools.review.plots import Series
 from gcs_tools.review.scene import DEFAULT_VIEW, View3D, flight_waves
 from gcs_tools.review.server import start_server, stop_server
 from gcs_tools.review.simfiles import SimRecordTail, sim_outcome
@@ -28,13 +31,32 @@ from gcs_tools.review.simfiles import SimRecordTail, sim_outcome
 FINAL_FLUSH_TIMEOUT_S = 20.0
 """The longest the last flush of a flight's recording may take before it is given up."""
 
+FILE_BATCH_S = 60.0
+"""``file`` only: simulated seconds per batch (unless :data:`FILE_MAX_WAIT_S` passes first)."""
+
+FILE_MAX_WAIT_S = 5.0
+"""``file`` only: the longest (wall s) rows wait in the gcs before they go to the file."""
+
+
+def _concat(parts: list[Series]) -> Series:
+    if len(parts) == 1:
+        return parts[0]
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
 
 class SimRerun:
     """The rerun side of one ``gcs sim`` flight, run from a thread of the gcs process.
 
-    It tails the flight's record files (the lockstep processes never wait for it) and sends
-    ~``period_s`` batches to ``OUT/flight.rrd`` (``file``), and also to a viewer
-    (``connect`` URL, or ``serve``: a ``rerun --serve-web`` on 127.0.0.1 it starts). The file
+    It tails the flight's record files every ``period_s`` of wall time (the lockstep processes
+    never wait for it) and sends the rows to ``OUT/flight.rrd`` (``file``), and also to a viewer
+    (``connect`` URL, or ``serve``: a ``rerun --serve-web`` on 127.0.0.1 it starts).
+
+    A batch goes out once ``batch_s`` simulated seconds are waiting or the oldest rows have
+    waited ``max_wait_s`` of wall time. With a viewer: every ``period_s`` (it is watched live).
+    ``file`` alone: :data:`FILE_BATCH_S` / :data:`FILE_MAX_WAIT_S`, because the file sink keeps
+    a footer entry per chunk (~27 chunks a batch, ~3.7 kB each with the run properties) in
+    memory until the file is closed: the gcs's memory grows with the number of batches, not
+    with the rows (docs/benchmarks.md, "gcs sim: memory"). The file
     grows as the flight goes (a killed gcs leaves what was sent, readable with
     ``RrdReader(...).stream()``); :meth:`finish` drains the rest, adds the events, modes and
     outcome, and closes it with its footer. ``gcs review OUT`` rebuilds it from the records.
@@ -42,10 +64,17 @@ class SimRerun:
 
     def __init__(self, out: Path, spec: FlightSpec, kind: str = "file", url: str = "",
                  web_port: int = 9090, grpc_port: int = 9876, view: View3D | None = DEFAULT_VIEW,
-                 period_s: float = 1.0) -> None:
+                 period_s: float = 1.0, batch_s: float | None = None,
+                 max_wait_s: float | None = None) -> None:
         self.out, self.spec, self.kind = out, spec, kind
         self.url, self.web_port, self.grpc_port = url, web_port, grpc_port
         self.view, self.period_s = view, period_s
+        live = kind in ("connect", "serve")
+        self.batch_s = (0.0 if live else FILE_BATCH_S) if batch_s is None else batch_s
+        self.max_wait_s = (period_s if live else FILE_MAX_WAIT_S) if max_wait_s is None \
+            else max_wait_s
+        self._waiting: list[Series] = []  # rows read, not sent yet
+        self._waiting_since = 0.0  # monotonic s of the oldest
         self.rrd = out / "flight.rrd"
         self.tail = SimRecordTail(out)
         self.logger: FlightLogger | None = None
@@ -83,8 +112,17 @@ class SimRerun:
 
     def _pump(self, final: bool) -> None:
         s = self.tail.read(final)
-        if s is not None and self.logger is not None:
-            self.logger.log_series(s)
+        now = time.monotonic()
+        if s is not None and len(s["t_s"]):
+            if not self._waiting:
+                self._waiting_since = now
+            self._waiting.append(s)
+        if not self._waiting or self.logger is None:
+            return
+        span_s = float(self._waiting[-1]["t_s"][-1] - self._waiting[0]["t_s"][0])
+        if final or span_s >= self.batch_s or now - self._waiting_since >= self.max_wait_s:
+            batch, self._waiting = _concat(self._waiting), []
+            self.logger.log_series(batch)
             log_progress(self.logger, self.spec)
             self.batches += 1
 
