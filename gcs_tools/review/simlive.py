@@ -51,8 +51,8 @@ class SimRerun:
     never wait for it) and sends the rows to ``OUT/flight.rrd`` (``file``), and also to a viewer
     (``connect`` URL, or ``serve``: a ``rerun --serve-web`` on 127.0.0.1 it starts).
 
-    A batch goes out once ``batch_s`` simulated seconds are waiting or the oldest rows have
-    waited ``max_wait_s`` of wall time. With a viewer: every ``period_s`` (it is watched live).
+    The first rows read go out at once; then a batch goes out once ``batch_s`` simulated
+    seconds are waiting or the oldest rows have waited ``max_wait_s`` of wall time. With a viewer: every ``period_s`` (it is watched live).
     ``file`` alone: :data:`FILE_BATCH_S` / :data:`FILE_MAX_WAIT_S`, because the file sink keeps
     a footer entry per chunk (~27 chunks a batch, ~3.7 kB each with the run properties) in
     memory until the file is closed: the gcs's memory grows with the number of batches, not
@@ -120,7 +120,10 @@ class SimRerun:
         if not self._waiting or self.logger is None:
             return
         span_s = float(self._waiting[-1]["t_s"][-1] - self._waiting[0]["t_s"][0])
-        if final or span_s >= self.batch_s or now - self._waiting_since >= self.max_wait_s:
+        # the first rows go out at once: the file shows the flight has started (its first
+        # events and mode) within a second or two, as a viewer does
+        if final or self.batches == 0 or span_s >= self.batch_s \
+                or now - self._waiting_since >= self.max_wait_s:
             batch, self._waiting = _concat(self._waiting), []
             self.logger.log_series(batch)
             log_progress(self.logger, self.spec)

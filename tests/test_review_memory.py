@@ -1,0 +1,141 @@
+"""The recording path's memory (issue 12 item 13): ``gcs sim --rerun file`` sends a minute of
+simulated time per batch (rerun's file sink keeps a footer entry per chunk until the file is
+closed, so its memory grows with the batches, not the rows), and the Python side keeps nothing
+per frame."""
+
+from __future__ import annotations
+
+import gc
+import math
+import os
+import tracemalloc
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("RERUN_ANALYTICS", "0")
+
+import rerun as rr  # noqa: E402
+
+from gcs_tools.flight import FlightSpec  # noqa: E402
+from gcs_tools.review.logger import FlightLogger, new_recording  # noqa: E402
+from gcs_tools.review.plots import PLOTS, Series  # noqa: E402
+from gcs_tools.review.scene import View3D  # noqa: E402
+from gcs_tools.review.simlive import FILE_BATCH_S, SimRerun  # noqa: E402
+
+RATE_HZ = 100
+
+
+def _series(t0_s: float, n: int) -> Series:
+    """``n`` frames from ``t0_s`` with every signal the plots and the 3D view use."""
+    t = t0_s + np.arange(n) / RATE_HZ
+    keys = {k for p in PLOTS for k in p.needs} | {"x_m", "h_cal_m", "theta_rad",
+                                                 "envelope_mask", "lyapunov"}
+    s = {k: 0.1 * np.sin(t + i) for i, k in enumerate(sorted(keys))}
+    s["lyapunov"] = s["lyapunov"] ** 2
+    s["envelope_mask"] = np.zeros(n)
+    s["x_m"] = 30.0 * t
+    s["h_cal_m"] = 15.0 + s["h_cal_m"]
+    s["t_s"] = t
+    return s
+
+
+class _Tail:
+    """One second of frames per read, as the record tail gives them."""
+
+    def __init__(self) -> None:
+        self.t_s = 0.0
+
+    def read(self, final: bool = False) -> Series:
+        s = _series(self.t_s, RATE_HZ)
+        self.t_s += 1.0
+        return s
+
+
+class _Logger:
+    def __init__(self) -> None:
+        self.batches: list[Series] = []
+        self.t_end_s = 0.0
+
+    def log_series(self, s: Series) -> None:
+        self.batches.append(s)
+        self.t_end_s = float(s["t_s"][-1])
+
+    def log_events(self, *a: Any, **k: Any) -> None:
+        pass
+
+    def log_modes(self, *a: Any, **k: Any) -> None:
+        pass
+
+
+def _pumped(tmp_path: Path, kind: str, reads: int, **kw: Any) -> list[Series]:
+    live = SimRerun(tmp_path, FlightSpec(), kind, **kw)
+    live.tail = _Tail()  # type: ignore[assignment]
+    log = _Logger()
+    live.logger = log  # type: ignore[assignment]
+    for _ in range(reads):
+        live._pump(False)
+    live._pump(True)
+    return log.batches
+
+
+def test_file_alone_sends_a_minute_of_simulated_time_per_batch(tmp_path: Path) -> None:
+    """Given 150 reads of 1 s (wall time not a factor), when the file is the only sink, then
+    the first read goes out at once, then two full batches of >= FILE_BATCH_S, and the final
+    drain sends the rest; every frame is sent once, in order."""
+    batches = _pumped(tmp_path, "file", 150, max_wait_s=math.inf)
+    spans = [b["t_s"][-1] - b["t_s"][0] for b in batches]
+    assert len(batches) == 4, spans
+    assert len(batches[0]["t_s"]) == RATE_HZ
+    assert all(s >= FILE_BATCH_S for s in spans[1:3]), spans
+    t = np.concatenate([b["t_s"] for b in batches])
+    np.testing.assert_array_equal(t, np.concatenate([_series(i, RATE_HZ)["t_s"]
+                                                     for i in range(151)]))
+
+
+@pytest.mark.parametrize("kind", ["connect", "serve"])
+def test_a_viewer_gets_every_read_at_once(tmp_path: Path, kind: str) -> None:
+    """Given a live viewer, each read goes out as its own batch (it is watched as it flies)."""
+    batches = _pumped(tmp_path, kind, 5)
+    assert [len(b["t_s"]) for b in batches] == [RATE_HZ] * 6
+
+
+def test_the_wall_clock_cap_sends_a_short_batch(tmp_path: Path) -> None:
+    """Given max_wait_s = 0 (the oldest rows have waited long enough at once), the file gets
+    every read, however little simulated time it holds."""
+    batches = _pumped(tmp_path, "file", 5, max_wait_s=0.0)
+    assert [len(b["t_s"]) for b in batches] == [RATE_HZ] * 6
+
+
+def test_recording_path_keeps_no_per_frame_python_objects(tmp_path: Path) -> None:
+    """Given 100 one-second batches (10,000 frames, the 3D pose and trail included) logged to a
+    file sink, the traced Python heap between batch 20 and batch 100 (each after a flush)
+    grows by less than 2 bytes a frame, i.e. 200 bytes a batch (measured: ~5 kB in all,
+    rerun's own; the trail is bounded to its 30 s; a float kept per frame would be 24 bytes
+    each, a batch's series ~18 kB)."""
+    rec = new_recording("memory-test")
+    rec.set_sinks(rr.FileSink(str(tmp_path / "m.rrd")))
+    log = FlightLogger(rec, waves=None, view=View3D())
+    log.begin({})
+    frames = 0
+    tracemalloc.start()
+    try:
+        for i in range(100):
+            if i == 20:
+                rec.flush(timeout_sec=20.0)  # what rerun still holds of the last batches
+                gc.collect()
+                before, frames = tracemalloc.get_traced_memory()[0], 0
+            log.log_series(_series(float(i), RATE_HZ))
+            frames += RATE_HZ
+        rec.flush(timeout_sec=20.0)
+        gc.collect()
+        grown = tracemalloc.get_traced_memory()[0] - before
+    finally:
+        tracemalloc.stop()
+        rec.flush(timeout_sec=20.0)
+        rec.disconnect()
+    assert frames == 8000
+    assert grown < 2 * frames, grown
+    assert log.rows == 100 * RATE_HZ
