@@ -52,12 +52,14 @@ class SimRerun:
     (``connect`` URL, or ``serve``: a ``rerun --serve-web`` on 127.0.0.1 it starts).
 
     The first rows read go out at once; then a batch goes out once ``batch_s`` simulated
-    seconds are waiting or the oldest rows have waited ``max_wait_s`` of wall time. With a viewer: every ``period_s`` (it is watched live).
-    ``file`` alone: :data:`FILE_BATCH_S` / :data:`FILE_MAX_WAIT_S`, because the file sink keeps
-    a footer entry per chunk (~27 chunks a batch, ~3.7 kB each with the run properties) in
-    memory until the file is closed: the gcs's memory grows with the number of batches, not
-    with the rows (docs/benchmarks.md, "gcs sim: memory"). The file
-    grows as the flight goes (a killed gcs leaves what was sent, readable with
+    seconds are waiting or the oldest rows have waited ``max_wait_s`` of wall time. With a
+    viewer: every ``period_s`` (it is watched live). ``file`` alone: :data:`FILE_BATCH_S` /
+    :data:`FILE_MAX_WAIT_S`, because rerun's file sink keeps a footer entry per chunk (~27
+    chunks a batch, ~3.7 kB each with the run properties) in memory until the file is closed:
+    the gcs's memory grows with the number of batches, not with the rows (docs/benchmarks.md,
+    "gcs sim: memory with rerun on").
+
+    The file grows as the flight goes (a killed gcs leaves what was sent, readable with
     ``RrdReader(...).stream()``); :meth:`finish` drains the rest, adds the events, modes and
     outcome, and closes it with its footer. ``gcs review OUT`` rebuilds it from the records.
     """
