@@ -111,31 +111,33 @@ def test_the_wall_clock_cap_sends_a_short_batch(tmp_path: Path) -> None:
 
 def test_recording_path_keeps_no_per_frame_python_objects(tmp_path: Path) -> None:
     """Given 100 one-second batches (10,000 frames, the 3D pose and trail included) logged to a
-    file sink, the traced Python heap between batch 20 and batch 100 (each after a flush)
-    grows by less than 2 bytes a frame, i.e. 200 bytes a batch (measured: ~5 kB in all,
-    rerun's own; the trail is bounded to its 30 s; a float kept per frame would be 24 bytes
-    each, a batch's series ~18 kB)."""
+    file sink, the traced Python heap allocated from our code (any frame in gcs_tools)
+    between batch 20 and batch 100 (each after a flush) grows by less than 2 bytes a frame,
+    i.e. 200 bytes a batch (the trail is bounded to its 30 s; a float kept per frame would be
+    24 bytes each, a batch's series ~18 kB)."""
     rec = new_recording("memory-test")
     rec.set_sinks(rr.FileSink(str(tmp_path / "m.rrd")))
     log = FlightLogger(rec, waves=None, view=View3D())
     log.begin({})
     frames = 0
-    tracemalloc.start()
+    ours = [tracemalloc.Filter(True, "*/gcs_tools/*", all_frames=True)]  # not other tests'
+    tracemalloc.start(8)
     try:
         for i in range(100):
             if i == 20:
                 rec.flush(timeout_sec=20.0)  # what rerun still holds of the last batches
                 gc.collect()
-                before, frames = tracemalloc.get_traced_memory()[0], 0
+                before, frames = tracemalloc.take_snapshot().filter_traces(ours), 0
             log.log_series(_series(float(i), RATE_HZ))
             frames += RATE_HZ
         rec.flush(timeout_sec=20.0)
         gc.collect()
-        grown = tracemalloc.get_traced_memory()[0] - before
+        after = tracemalloc.take_snapshot().filter_traces(ours)
     finally:
         tracemalloc.stop()
         rec.flush(timeout_sec=20.0)
         rec.disconnect()
+    grown = sum(d.size_diff for d in after.compare_to(before, "filename"))
     assert frames == 8000
-    assert grown < 2 * frames, grown
+    assert abs(grown) < 2 * frames, grown
     assert log.rows == 100 * RATE_HZ
