@@ -29,3 +29,17 @@ def wait_growth(path: Path, size: int, timeout_s: float = 20.0) -> None:
             return
         time.sleep(0.05)
     raise AssertionError(f"{path} did not grow past {size} bytes within {timeout_s:g} s")
+
+
+def wait_settled(path: Path, quiet_s: float = 0.5, timeout_s: float = 20.0) -> None:
+    """Until ``path`` has not changed size for ``quiet_s`` (a batch finished writing)."""
+    deadline = time.monotonic() + timeout_s
+    size, since = -1, time.monotonic()
+    while time.monotonic() < deadline:
+        now_size = path.stat().st_size if path.exists() else -1
+        if now_size != size:
+            size, since = now_size, time.monotonic()
+        elif time.monotonic() - since >= quiet_s:
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"{path} kept changing for {timeout_s:g} s")

@@ -63,7 +63,7 @@ from gcs_tools.review.tlog import tlog_to_rrd  # noqa: E402
 from seaskim.records import RecordWriter  # noqa: E402
 from sitl_plant.plant import Plant  # noqa: E402
 from sitl_plant.process import TRUTH_COLUMNS  # noqa: E402
-from tests.simtime import wait_growth, wait_sim_time  # noqa: E402
+from tests.simtime import wait_growth, wait_settled, wait_sim_time  # noqa: E402
 
 # ---- helpers ---------------------------------------------------------------------------------
 
@@ -462,8 +462,11 @@ def test_killed_gcs_leaves_a_readable_flight_rrd_up_to_the_last_flush(tmp_path: 
     proc = _start(tmp_path)
     try:
         wait_sim_time(tmp_path, 20.0)
-        # at least one more batch after the records got there
+        # at least one more batch after the records got there, and that batch written out
+        # whole (a kill -9 in the middle of a batch's write leaves a torn last message, which
+        # rerun's reader refuses: then `gcs review OUT` rebuilds the file, checked below)
         wait_growth(tmp_path / "flight.rrd", (tmp_path / "flight.rrd").stat().st_size)
+        wait_settled(tmp_path / "flight.rrd")
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.communicate(timeout=30)
@@ -472,8 +475,9 @@ def test_killed_gcs_leaves_a_readable_flight_rrd_up_to_the_last_flush(tmp_path: 
     with pytest.warns(RerunWarning, match="no footer"):  # the gcs could not close it
         t, v = read_scalars(tmp_path / "flight.rrd", "/height/tracking_m")
     n = len(t)
-    # batches go out every wall second, the records flush every 0.5 s: at 5x, <= 15 s behind
-    assert t[-1] / 1e9 >= t_last_s - 15.0, (t[-1] / 1e9, t_last_s)
+    # file batches go out every 60 simulated s or 5 s wall (25 s simulated at 5x), the
+    # records flush every 0.5 s
+    assert t[-1] / 1e9 >= t_last_s - 30.0, (t[-1] / 1e9, t_last_s)
     assert n >= 1500
     assert np.array_equal(t, ns(series["t_s"][:n]))
     assert np.array_equal(v[:, column("height/tracking_m", "h_m")], series["h_m"][:n])

@@ -58,6 +58,7 @@ class _Logger:
     def __init__(self) -> None:
         self.batches: list[Series] = []
         self.t_end_s = 0.0
+        self.panels: set[str] = set()  # no optional review panel joins in flight
 
     def log_series(self, s: Series) -> None:
         self.batches.append(s)
