@@ -383,7 +383,8 @@ def test_signal_at_a_random_moment_closes_files_whole(tmp_path: Path, seed: int)
         assert plant.returncode in (130, -sig_p), perr
     json.loads((tmp_path / "autopilot_summary.json").read_text())
     dbg = read_records(tmp_path / "autopilot_debug")
-    assert len((tmp_path / "autopilot_debug.f64").read_bytes()) == 8 * 17 * len(dbg["time_usec"])
+    assert len((tmp_path / "autopilot_debug.f64").read_bytes()) == 8 * len(dbg) * len(
+        dbg["time_usec"])  # whole rows only
 
 
 def test_sigint_during_the_imports_gives_no_traceback(tmp_path: Path) -> None:
