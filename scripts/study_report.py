@@ -87,6 +87,15 @@ def main() -> None:
                      for c, m in cases]
     print(table(["law [mode]", *cond_head], body) + "\n")
 
+    print("### Median error of the height above the mean surface, RMS of h_cal - h_d (m) "
+          "[95 % CI]\n")
+    print("What modes mean and clearance hold (the waves' mean is 0); follow rows for "
+          "comparison.\n")
+    body = [[c if m == "follow" else f"{c} [{m}]"]
+            + [cell(r.get("mean_surface_rmse_m") for r in done(c, m, e, lv)) for e, lv in conds]
+            for c, m in cases]
+    print(table(["law [mode]", *cond_head], body) + "\n")
+
     print("### Flights that did not complete (of those flown)\n")
     bad = []
     for c, m in cases:
