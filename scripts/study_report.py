@@ -78,6 +78,26 @@ def main() -> None:
         return [r for r in by[(c, m, e, lv)] if r["outcome"] == Outcome.COMPLETED]
 
     print(f"{len(rows)} flights read from {args.out / 'flights.jsonl'}.\n")
+    print("### Issue 11's done-when cases: ndoab-lift (follow mode), seeds 0-7\n")
+    body = []
+    for e, lv in (("head", 7), ("following", 5), ("following", 7), ("head", 5)):
+        lift = sorted((r for r in by[("ndoab-lift", "follow", e, lv)] if r["seed"] < 8),
+                      key=lambda r: r["seed"])
+        paper = [r for r in by[("ndoab", "follow", e, lv)] if r["seed"] < 8]
+        ok = [r for r in lift if r["outcome"] == Outcome.COMPLETED]
+        med = stats(r["rmse_m"] for r in ok)
+        base = stats(r["level_flight_rmse_m"] for r in lift)
+        ref = stats(r["rmse_m"] for r in paper if r["outcome"] == Outcome.COMPLETED)
+        if med is None or base is None or ref is None:
+            continue
+        body.append([f"{e} L{lv}", f"{len(ok)}/{len(lift)}", fmt(med["median"]),
+                     fmt(base["median"]), fmt(ref["median"]),
+                     f"{med['median'] / ref['median']:.3f}",
+                     fmt(max(r["envelope_excursion_frac"] for r in lift), 2),
+                     " ".join(f"{r['rmse_m']:.2f}" for r in lift)])
+    print(table(["case", "completed", "ndoab-lift median RMSE m", "baseline median m",
+                 "ndoab median RMSE m", "ratio to ndoab", "envelope exc. max",
+                 "ndoab-lift per seed m"], body) + "\n")
     print("### Median RMSE of h - h_d (m) over the seeds [95 % CI of the median]\n")
     base = ["level-flight baseline"] + [
         cell(r["level_flight_rmse_m"] for r in by[("ndoab-lift", "follow", e, lv)])
