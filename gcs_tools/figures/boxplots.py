@@ -37,27 +37,35 @@ def draw_boxplots(rows: Sequence[Row], scenarios: Sequence[Any],
             if not sel:
                 continue
             levels = list(sea_levels)
-            fig, axes = plt.subplots(1, len(levels), figsize=(3.2 * len(levels) + 1, 4.2),
-                                     sharey=True, squeeze=False)
+            panel_w = max(3.2, 0.28 * (len(cases) + 1))  # room for every box's label
+            rows_of_panels = 1 if len(cases) <= 12 else len(levels)
+            cols = len(levels) if rows_of_panels == 1 else 1
+            fig, axes_grid = plt.subplots(rows_of_panels, cols,
+                                          figsize=(panel_w * cols + 1, 4.2 * rows_of_panels),
+                                          sharey=True, squeeze=False)
+            axes = [list(axes_grid.flat)]
             for ax, level in zip(axes[0], levels, strict=True):
                 here = [r for r in sel if r["sea_state"] == level]
                 first = [r for r in here if (r["controller"], r.get("height_mode", "follow"))
                          == cases[0]]
                 base = [r["level_flight_rmse_m"] for r in first
                         if _finite(r.get("level_flight_rmse_m"))]
-                data, labels = [base if base else [math.nan]], [f"baseline\n{len(base)}"]
+                data = [base if base else [math.nan]]
+                labels = [f"baseline{chr(10) if len(cases) <= 12 else ' '}{len(base)}"]
                 for c, m in cases:
                     mine = [r for r in here
                             if (r["controller"], r.get("height_mode", "follow")) == (c, m)]
                     v = [r["rmse_m"] for r in mine
                          if r["outcome"] == Outcome.COMPLETED and _finite(r["rmse_m"])]
                     data.append(v if v else [math.nan])
-                    label = c if m == "follow" else f"{c}\n[{m}]"
-                    labels.append(f"{label}\n{len(v)}/{len(mine)}")
+                    sep = "\n" if len(cases) <= 12 else " "  # rotated labels: one line
+                    label = c if m == "follow" else f"{c}{sep}[{m}]"
+                    labels.append(f"{label}{sep}{len(v)}/{len(mine)}")
                 ax.boxplot(data, tick_labels=labels)
                 ax.set_yscale("log")
                 ax.set_title(f"sea level {level}")
-                ax.tick_params(axis="x", labelsize=7)
+                ax.tick_params(axis="x", labelsize=7 if len(cases) <= 12 else 6,
+                               labelrotation=0 if len(cases) <= 12 else 90)
                 ax.grid(True, axis="y", alpha=0.3)
             axes[0][0].set_ylabel("RMSE of h - h_d (m)")
             fig.suptitle(f"{preset} preset, {encounter} encounter, scenario {sc.name}: RMSE "
