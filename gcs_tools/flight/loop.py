@@ -29,7 +29,7 @@ from seaskim._jit import cache_depends_on
 from seaskim.wire import actuator_values, applied_values, decoded_values, sensor_values
 from sitl_plant import _core as plant
 
-cache_depends_on(__file__, ctrl.__file__, plant.__file__, seaskim._kernels.__file__,
+cache_depends_on(__file__, *ctrl.DEPENDENCIES, plant.__file__, seaskim._kernels.__file__,
                  seaskim.envelope.__file__, sitl_plant.footprint.__file__,
                  *(f.py_func.__code__.co_filename for f in (reference_at, lyapunov,
                                                             sensor_values)))
