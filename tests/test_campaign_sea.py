@@ -217,3 +217,16 @@ conditions = [{preset = "realistic", encounter = "head"}]
 def test_unknown_height_mode_is_refused() -> None:
     with pytest.raises(ValueError, match="height mode"):
         spec_from_mapping({"grid": {"height_modes": ["hover"]}})
+
+
+def test_height_modes_flag_overrides_the_spec(tmp_path: Path) -> None:
+    from gcs_tools.commands.campaign import register, spec_from_args
+
+    (tmp_path / "s.toml").write_text('[grid]\nheight_modes = ["follow"]\n')
+    ap = argparse.ArgumentParser()
+    register(ap.add_subparsers())
+    args = ap.parse_args(["campaign", str(tmp_path / "s.toml"), "--height-modes", "mean",
+                          "clearance"])
+    assert spec_from_args(args).height_modes == ("mean", "clearance")
+    with pytest.raises(SystemExit):  # argparse refuses an unknown mode (exit 2)
+        ap.parse_args(["campaign", "--height-modes", "hover"])

@@ -11,7 +11,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from autopilot.params import CONTROLLERS
+from autopilot.params import CONTROLLERS, HEIGHT_MODES
 from gcs_tools.experiments.campaign import fly_all, grid_rows, report
 from gcs_tools.experiments.campaign_spec import CampaignSpec, spec_from_mapping, spec_to_toml
 from gcs_tools.experiments.grid import make_executor
@@ -25,7 +25,8 @@ def register(sub: Any) -> None:
     """Add the ``campaign`` sub-command to the gcs parser."""
     p = sub.add_parser(
         "campaign", help="fly a grid of flights in parallel (local pool or Dask), resumable",
-        description="Fly every (sea level, preset/encounter, controller, seed, scenario) of a "
+        description="Fly every (sea level, preset/encounter, controller, height mode, seed, "
+                    "scenario) of a "
                     "grid with the in-process flight, on a local process pool or a Dask "
                     "cluster. Each finished flight is stored at once in DIR/flights.jsonl, "
                     "so a rerun with the same DIR continues where it stopped. Writes "
@@ -50,6 +51,9 @@ def register(sub: Any) -> None:
                    help="preset/encounter pairs instead of presets x encounters, e.g. "
                         "paper:fixed realistic:head")
     g.add_argument("--controllers", nargs="+", choices=CONTROLLERS, metavar="NAME")
+    g.add_argument("--height-modes", nargs="+", choices=HEIGHT_MODES, metavar="MODE",
+                   help="HGT_MODE of every controller's flights: follow | mean | clearance "
+                        "(default: the spec's, else follow)")
     g.add_argument("--seeds", type=int, nargs="+", metavar="N",
                    help="one number N: seeds 0..N-1; several: those seeds")
     s = p.add_argument_group("scenario (overrides every scenario of the spec file)")
@@ -86,6 +90,8 @@ def spec_from_args(args: argparse.Namespace) -> CampaignSpec:
         grid["sea_states"] = args.sea_states
     if args.controllers:
         grid["controllers"] = args.controllers
+    if args.height_modes:
+        grid["height_modes"] = args.height_modes
     if args.seeds:
         grid["seeds"] = args.seeds[0] if len(args.seeds) == 1 else args.seeds
     if args.conditions:
