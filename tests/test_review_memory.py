@@ -113,7 +113,8 @@ def test_the_wall_clock_cap_sends_a_short_batch(tmp_path: Path) -> None:
 def test_recording_path_keeps_no_per_frame_python_objects(tmp_path: Path) -> None:
     """Given 100 one-second batches (10,000 frames, the 3D pose and trail included) logged to a
     file sink, the traced Python heap allocated from our code (any frame in gcs_tools)
-    between batch 20 and batch 100 (each after a flush) grows by less than 2 bytes a frame,
+    between batch 50 and batch 100 (each after a flush; before batch 50 rerun's own buffers
+    still grow: ~20 kB with the lift and estimator panels) grows by less than 2 bytes a frame,
     i.e. 200 bytes a batch (the trail is bounded to its 30 s; a float kept per frame would be
     24 bytes each, a batch's series ~18 kB)."""
     rec = new_recording("memory-test")
@@ -125,7 +126,7 @@ def test_recording_path_keeps_no_per_frame_python_objects(tmp_path: Path) -> Non
     tracemalloc.start(8)
     try:
         for i in range(100):
-            if i == 20:
+            if i == 50:  # after the first batches (rerun's own buffers warm up, ~20 kB)
                 rec.flush(timeout_sec=20.0)  # what rerun still holds of the last batches
                 gc.collect()
                 before, frames = tracemalloc.take_snapshot().filter_traces(ours), 0
@@ -139,6 +140,6 @@ def test_recording_path_keeps_no_per_frame_python_objects(tmp_path: Path) -> Non
         rec.flush(timeout_sec=20.0)
         rec.disconnect()
     grown = sum(d.size_diff for d in after.compare_to(before, "filename"))
-    assert frames == 8000
+    assert frames == 5000
     assert abs(grown) < 2 * frames, grown
     assert log.rows == 100 * RATE_HZ
