@@ -113,33 +113,39 @@ def test_the_wall_clock_cap_sends_a_short_batch(tmp_path: Path) -> None:
 def test_recording_path_keeps_no_per_frame_python_objects(tmp_path: Path) -> None:
     """Given 100 one-second batches (10,000 frames, the 3D pose and trail included) logged to a
     file sink, the traced Python heap allocated from our code (any frame in gcs_tools)
-    between batch 50 and batch 100 (each after a flush; before batch 50 rerun's own buffers
-    still grow: ~20 kB with the lift and estimator panels) grows by less than 2 bytes a frame,
-    i.e. 200 bytes a batch (the trail is bounded to its 30 s; a float kept per frame would be
+    over batches 40-70 or 70-100 (each after a flush; before that rerun's own buffers still
+    grow: ~20 kB with the lift and estimator panels) grows by less than 4 bytes a frame,
+    i.e. 400 bytes a batch (the trail is bounded to its 30 s; a float kept per frame would be
     24 bytes each, a batch's series ~18 kB)."""
     rec = new_recording("memory-test")
     rec.set_sinks(rr.FileSink(str(tmp_path / "m.rrd")))
     log = FlightLogger(rec, waves=None, view=View3D())
     log.begin({})
-    frames = 0
     ours = [tracemalloc.Filter(True, "*/gcs_tools/*", all_frames=True)]  # not other tests'
+
+    def snapshot() -> tracemalloc.Snapshot:
+        rec.flush(timeout_sec=20.0)  # what rerun still holds of the last batches
+        gc.collect()
+        return tracemalloc.take_snapshot().filter_traces(ours)
+
     tracemalloc.start(8)
     try:
+        shots = []
         for i in range(100):
-            if i == 50:  # after the first batches (rerun's own buffers warm up, ~20 kB)
-                rec.flush(timeout_sec=20.0)  # what rerun still holds of the last batches
-                gc.collect()
-                before, frames = tracemalloc.take_snapshot().filter_traces(ours), 0
+            if i in (40, 70):  # two windows of 30 batches (3,000 frames) each
+                shots.append(snapshot())
             log.log_series(_series(float(i), RATE_HZ))
-            frames += RATE_HZ
-        rec.flush(timeout_sec=20.0)
-        gc.collect()
-        after = tracemalloc.take_snapshot().filter_traces(ours)
+        shots.append(snapshot())
     finally:
         tracemalloc.stop()
         rec.flush(timeout_sec=20.0)
         rec.disconnect()
-    grown = sum(d.size_diff for d in after.compare_to(before, "filename"))
-    assert frames == 5000
-    assert abs(grown) < 2 * frames, grown
+    grown = [sum(d.size_diff for d in b.compare_to(a, "filename"))
+             for a, b in zip(shots, shots[1:])]  # noqa: B905
+    # a leak grows in both windows; a one-time allocation (a lazy import or a buffer that
+    # rerun sizes once, seen on a fresh clone's first run) lands in one of them
+    frames = 30 * RATE_HZ
+    # noise seen: up to 7.2 kB in a window (rerun's send path, reached through our frames); a
+    # float array kept per batch is ~0.9 kB a batch, 27 kB a window, a float per frame 72 kB
+    assert min(abs(g) for g in grown) < 4 * frames, grown
     assert log.rows == 100 * RATE_HZ
