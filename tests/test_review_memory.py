@@ -6,8 +6,11 @@ per frame."""
 from __future__ import annotations
 
 import gc
+import json
 import math
 import os
+import subprocess
+import sys
 import tracemalloc
 from pathlib import Path
 from typing import Any
@@ -110,18 +113,15 @@ def test_the_wall_clock_cap_sends_a_short_batch(tmp_path: Path) -> None:
     assert [len(b["t_s"]) for b in batches] == [RATE_HZ] * 6
 
 
-def test_recording_path_keeps_no_per_frame_python_objects(tmp_path: Path) -> None:
-    """Given 100 one-second batches (10,000 frames, the 3D pose and trail included) logged to a
-    file sink, the traced Python heap allocated from our code (any frame in gcs_tools)
-    over batches 40-70 or 70-100 (each after a flush; before that rerun's own buffers still
-    grow: ~20 kB with the lift and estimator panels) grows by less than 4 bytes a frame,
-    i.e. 400 bytes a batch (the trail is bounded to its 30 s; a float kept per frame would be
-    24 bytes each, a batch's series ~18 kB)."""
+def recording_growth(out: Path) -> tuple[list[int], int]:
+    """The traced heap growth from our code over batches 40-70 and 70-100 of 100 one-second
+    batches logged to a file sink, and the rows logged (run in a fresh interpreter by the
+    test below: another test's thread still running gcs_tools code would count too)."""
     rec = new_recording("memory-test")
-    rec.set_sinks(rr.FileSink(str(tmp_path / "m.rrd")))
+    rec.set_sinks(rr.FileSink(str(out / "m.rrd")))
     log = FlightLogger(rec, waves=None, view=View3D())
     log.begin({})
-    ours = [tracemalloc.Filter(True, "*/gcs_tools/*", all_frames=True)]  # not other tests'
+    ours = [tracemalloc.Filter(True, "*/gcs_tools/*", all_frames=True)]
 
     def snapshot() -> tracemalloc.Snapshot:
         rec.flush(timeout_sec=20.0)  # what rerun still holds of the last batches
@@ -140,12 +140,28 @@ def test_recording_path_keeps_no_per_frame_python_objects(tmp_path: Path) -> Non
         tracemalloc.stop()
         rec.flush(timeout_sec=20.0)
         rec.disconnect()
-    grown = [sum(d.size_diff for d in b.compare_to(a, "filename"))
-             for a, b in zip(shots, shots[1:])]  # noqa: B905
+    return [sum(d.size_diff for d in b.compare_to(a, "filename"))
+            for a, b in zip(shots, shots[1:])], log.rows  # noqa: B905
+
+
+def test_recording_path_keeps_no_per_frame_python_objects(tmp_path: Path) -> None:
+    """Given 100 one-second batches (10,000 frames, the 3D pose and trail included) logged to a
+    file sink, the traced Python heap allocated from our code (any frame in gcs_tools)
+    over batches 40-70 or 70-100 (each after a flush; before that rerun's own buffers still
+    grow: ~20 kB with the lift and estimator panels) grows by less than 4 bytes a frame,
+    i.e. 400 bytes a batch (the trail is bounded to its 30 s; a float kept per frame would be
+    24 bytes each, a batch's series ~18 kB). Measured in a fresh interpreter."""
+    code = ("import json, sys; from pathlib import Path; "
+            "from tests.test_review_memory import recording_growth; "
+            "print(json.dumps(recording_growth(Path(sys.argv[1]))))")
+    r = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True,
+                       text=True, timeout=120, cwd=Path(__file__).resolve().parents[1],
+                       env={**os.environ, "RERUN_ANALYTICS": "0"})
+    assert r.returncode == 0, r.stderr
+    grown, rows = json.loads(r.stdout.strip().splitlines()[-1])
     # a leak grows in both windows; a one-time allocation (a lazy import or a buffer that
-    # rerun sizes once, seen on a fresh clone's first run) lands in one of them
-    frames = 30 * RATE_HZ
-    # noise seen: up to 7.2 kB in a window (rerun's send path, reached through our frames); a
-    # float array kept per batch is ~0.9 kB a batch, 27 kB a window, a float per frame 72 kB
-    assert min(abs(g) for g in grown) < 4 * frames, grown
-    assert log.rows == 100 * RATE_HZ
+    # rerun sizes once, seen on a fresh clone's first run) lands in one of them. Noise seen:
+    # up to 7.2 kB a window (rerun's send path, reached through our frames); a float array
+    # kept per batch is ~0.9 kB a batch, 27 kB a window, a float per frame 72 kB
+    assert min(abs(g) for g in grown) < 4 * 30 * RATE_HZ, grown
+    assert rows == 100 * RATE_HZ
