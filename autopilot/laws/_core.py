@@ -5,7 +5,8 @@ This module is the interface (it re-exports the other three): the array layouts 
 ``_attitude_core.py``; here are the paper's laws, the dispatch and the facade's step.
 
 Everything the controller computes at each control step lives in these four modules as
-``@njit(cache=True)`` functions (no fastmath: IEEE arithmetic, bit-identical to the plain-Python laws this replaced):
+``@njit(cache=True)`` functions (no fastmath: IEEE arithmetic, bit-identical to the
+plain-Python laws this replaced):
 the shared parts (radar validity and hold, the NDO of Eq. 15 / 20, backstepping Eq. 12 / 21,
 the pitch law Eq. 13, saturation), every law's step (the paper's seven height-through-thrust
 laws and the four height-through-attitude laws with their command filter, airspeed loop and
