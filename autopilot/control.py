@@ -150,11 +150,15 @@ class Controller:
         """One control step: command for the next ``dt_s`` seconds and the debug record."""
         if self._params_version != self.params.version:  # a parameter changed: re-read all
             self._configure()
-        out = self._out
         _control_step(self._g, self._st, s.t_s, s.h_m, s.hdot_m_s, s.v_m_s, s.gamma_rad,
                       s.theta_rad, s.q_rad_s, getattr(s, "h_cal_m", _NAN), ref.h_m,
-                      ref.hdot_m_s, ref.hddot_m_s2, dt_s, out)
-        o = out.tolist()
+                      ref.hdot_m_s, ref.hddot_m_s2, dt_s, self._out)
+        return self.result()
+
+    def result(self) -> tuple[Command, Debug]:
+        """The last step's ``(Command, Debug)``, read off the core's output array (also
+        after a compiled caller stepped it: ``core_arrays``)."""
+        o = self._out.tolist()
         n = int(o[_O_N_EXTRA])
         # tuple.__new__: the NamedTuples without their Python-level __new__ (this runs every
         # step); the field order is the layout's (checked at import below)

@@ -15,7 +15,7 @@ from typing import TextIO, cast
 from autopilot.gcs_link import GcsLink
 from autopilot.gcs_routes import Routed
 from autopilot.laws import LAWS
-from autopilot.vehicle import DEBUG_COLUMNS, PlantLinkEndpoint, Vehicle, debug_extras
+from autopilot.vehicle import DEBUG_COLUMNS, PlantLinkEndpoint, Vehicle
 from seaskim.outcomes import ExitCode
 from seaskim.procutil import EXIT_OUTPUT, STOP, write_text_atomic
 from seaskim.records import RecordWriteError, RecordWriter
@@ -29,6 +29,9 @@ GCS_PEER_TTL_S = 30.0
 """A ground station silent this long is forgotten."""
 GCS_BATCH = 8
 """Most GCS datagrams handled per loop turn: the plant link is served first, every turn."""
+GCS_POLL_TURNS = 16
+"""While spinning on the plant link, the GCS socket is polled every this many empty turns
+(~1 us each): a ground station waits at most ~20 us longer than with select."""
 
 
 SPIN_DEFAULT_S = 300e-6
@@ -206,6 +209,74 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
     write_error: RecordWriteError | None = None
     recv, send = plant_sock.recvfrom, plant_sock.send
     next_telemetry = 0.0
+
+    def serve_gcs(now: float) -> None:
+        """At most GCS_BATCH datagrams from ground stations (the rest waits a turn)."""
+        assert gcs_sock is not None
+        for _ in range(GCS_BATCH):
+            try:
+                data, addr = gcs_sock.recvfrom(65535)
+            except (BlockingIOError, ConnectionRefusedError):
+                return
+            peers.saw(addr, now)
+            gcs_send(gcs.on_datagram(data, now, addr), [addr])  # the one who asked
+
+    def serve_plant(first: tuple[bytes, tuple[str, int]] | None = None) -> None:
+        """``first`` (a datagram already received) and whatever else the plant socket holds,
+        until a telemetry turn is due."""
+        nonlocal plant_peer, foreign, last_plant, link_lost
+        while True:
+            if first is not None:
+                data, addr = first
+                first = None
+            else:
+                try:
+                    data, addr = recv(65535)
+                except (BlockingIOError, ConnectionRefusedError):
+                    return
+            if plant_peer is not None and addr != plant_peer:
+                foreign += 1  # queued before the socket was connected
+                continue
+            steps_before = endpoint.stats.steps
+            reply = endpoint.on_datagram(data)
+            if reply is None:
+                continue
+            if plant_peer is None:  # bind to this plant: the kernel drops the rest
+                plant_peer = addr
+                plant_sock.connect(addr)
+            try:
+                send(reply)
+            except ConnectionRefusedError:
+                pass  # the plant's port is gone: the link-loss rules decide
+            last_plant = time.monotonic()
+            if link_lost:
+                link_lost = False
+                print("autopilot: plant link back", file=log, flush=True)
+            if debug is not None and endpoint.stats.steps != steps_before:
+                debug.append_array(vehicle.debug_row)
+            if last_plant >= next_telemetry:
+                return  # let telemetry and the GCS link run between plant frames
+
+    def spin_for_plant(until: float) -> tuple[bytes, tuple[str, int]] | None:
+        """Lockstep traffic: poll the plant socket itself until ``until`` (a wake-up from
+        select costs ~35 us, a selector poll ~2-3 us a turn), the GCS socket every
+        GCS_POLL_TURNS turns; the plant datagram that came, or None."""
+        turns = 0
+        monotonic = time.monotonic
+        while True:
+            try:
+                return recv(65535)
+            except (BlockingIOError, ConnectionRefusedError):
+                pass
+            turns += 1
+            if turns % GCS_POLL_TURNS == 0:
+                if gcs_sock is not None:
+                    serve_gcs(monotonic())
+                if stop:
+                    return None
+            if monotonic() >= until:
+                return None
+
     try:
         while not stop:
             now = time.monotonic()
@@ -213,13 +284,11 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
                 gcs_service(now)
                 next_telemetry = now + 0.02  # streams are scheduled inside at their rates
             if opts.spin_s > 0.0 and last_plant is not None and now - last_plant < opts.spin_s:
-                # lockstep traffic: poll instead of sleeping (a wake-up costs ~35 us)
-                spin_end = min(next_telemetry, last_plant + opts.spin_s)
-                events = sel.select(0)
-                while not events and time.monotonic() < spin_end:
-                    events = sel.select(0)
-            else:
-                events = sel.select(max(0.0, min(0.1, next_telemetry - now)))
+                got = spin_for_plant(min(next_telemetry, last_plant + opts.spin_s))
+                if got is not None:
+                    serve_plant(got)
+                continue
+            events = sel.select(max(0.0, min(0.1, next_telemetry - now)))
             now = time.monotonic()
             if last_plant is not None and not link_lost and \
                     now - last_plant > opts.plant_timeout_s:
@@ -238,49 +307,9 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
                 events.reverse()  # the plant link first, every turn
             for key, _ in events:
                 if key.data == "gcs":
-                    assert gcs_sock is not None
-                    for _ in range(GCS_BATCH):  # bounded: the rest waits for the next turn
-                        try:
-                            data, addr = gcs_sock.recvfrom(65535)
-                        except (BlockingIOError, ConnectionRefusedError):
-                            break
-                        peers.saw(addr, now)
-                        gcs_send(gcs.on_datagram(data, now, addr), [addr])  # the one who asked
-                    continue
-                while True:
-                    try:
-                        data, addr = recv(65535)
-                    except (BlockingIOError, ConnectionRefusedError):
-                        break
-                    if plant_peer is not None and addr != plant_peer:
-                        foreign += 1  # queued before the socket was connected
-                        continue
-                    steps_before = endpoint.stats.steps
-                    reply = endpoint.on_datagram(data)
-                    if reply is None:
-                        continue
-                    if plant_peer is None:  # bind to this plant: the kernel drops the rest
-                        plant_peer = addr
-                        plant_sock.connect(addr)
-                    try:
-                        send(reply)
-                    except ConnectionRefusedError:
-                        pass  # the plant's port is gone: the link-loss rules decide
-                    last_plant = time.monotonic()
-                    if link_lost:
-                        link_lost = False
-                        print("autopilot: plant link back", file=log, flush=True)
-                    if debug is not None and endpoint.stats.steps != steps_before and \
-                            vehicle.last:
-                        s, cmd, d = vehicle.last
-                        debug.append((endpoint.last_stamp_us, s.h_m, s.hdot_m_s, d.h_d_m,
-                                      d.hdot_d_m_s, d.theta_d_rad, d.e_h_m, d.e_2u_m_s,
-                                      d.e_th_rad, d.e_2d_rad_s, d.d_hat_m_s2, d.ndo_gain,
-                                      d.lyap_ctrl, cmd.thrust_n, cmd.elevator_rad,
-                                      d.thrust_unsat_n, d.elevator_unsat_rad)
-                                     + debug_extras(vehicle.controller.debug_fields, d))
-                    if last_plant >= next_telemetry:
-                        break  # let telemetry and the GCS link run between plant frames
+                    serve_gcs(now)
+                else:
+                    serve_plant()
         if stop:
             print(f"autopilot: stopped by {stop.signame}", file=log, flush=True)
     except RecordWriteError as e:

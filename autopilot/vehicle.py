@@ -12,12 +12,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+from numpy.typing import NDArray
+
+from autopilot import _endpoint
 from autopilot.control import Command, Controller, Debug
 from autopilot.laws import LAWS
 from autopilot.mission import MissionRunner
 from autopilot.params import ParamSet
 from autopilot.reference import HeightReference, PaperScenario
-from seaskim import wire
+from seaskim import _codec, wire
 from seaskim.modes import MODES
 from seaskim.wire import DecodedSensors
 
@@ -64,6 +68,12 @@ def debug_extras(fields: tuple[str, ...], d: Debug) -> tuple[float, ...]:
     return head + tuple(row)
 
 
+_step_reply = _endpoint.step_reply
+_decode_sensors_into = _endpoint.decode_sensors_into
+_SENSOR_OK, _SENSOR_NONE, _SENSOR_OUT_OF_RANGE = (_codec.SENSOR_OK, _codec.SENSOR_NONE,
+                                                  _codec.SENSOR_OUT_OF_RANGE)
+assert _endpoint.N_ROW_HEAD + len(LAW_FIELDS) == len(DEBUG_COLUMNS)
+
 STALE_WINDOW_FRAMES = 50
 """Within one session, a stamp at most this many frames older than the last one is a late
 copy, not a restart."""
@@ -83,14 +93,36 @@ class Vehicle:
         self.controller = Controller(params)
         self.reference: HeightReference = scenario.reference()
         self.mode = "AUTO"
-        self.last: tuple[DecodedSensors, Command, Debug] | None = None
+        self._last: tuple[DecodedSensors, Command, Debug] | None = None
+        self._stepped = False  # a step ran since the start or the last reset
+        self._t_s = 0.0
+        self._decoded = np.zeros(_endpoint.N_DECODED)  # step_wire's sensors (SI)
+        self.debug_row = np.full(len(DEBUG_COLUMNS), math.nan)
+        """The last :meth:`step_wire`'s record row (DEBUG_COLUMNS)."""
+        self._slots_key: tuple[str, ...] | None = None
+        self._law_slots = np.zeros(0, np.int64)
         self.events: list[tuple[float, str]] = []  # (sim time, text) for STATUSTEXT / logs
         self.mission: MissionRunner | None = None  # an uploaded mission: AUTO flies it
 
     @property
     def t_s(self) -> float:
         """Simulation time of the last sensor frame (0 before the first)."""
-        return self.last[0].t_s if self.last else 0.0
+        return self._t_s
+
+    @property
+    def last(self) -> tuple[DecodedSensors, Command, Debug] | None:
+        """The last step's sensors, command and debug record (None before the first step);
+        built on demand after :meth:`step_wire`, which keeps them in arrays."""
+        if self._last is None and self._stepped:
+            cmd, dbg = self.controller.result()
+            self._last = (DecodedSensors._make(self._decoded.tolist()), cmd, dbg)
+        return self._last
+
+    @last.setter
+    def last(self, value: tuple[DecodedSensors, Command, Debug] | None) -> None:
+        self._last = value
+        self._stepped = value is not None
+        self._t_s = value[0].t_s if value is not None else 0.0
 
     def reset(self) -> None:
         self.controller.reset()
@@ -110,6 +142,30 @@ class Vehicle:
         cmd, dbg = self.controller.update(s, ref, self.frame_dt_s)
         self.last = (s, cmd, dbg)
         return cmd, dbg
+
+    def step_wire(self, values: NDArray[np.float64], reply: NDArray[np.uint8], seq: int,
+                  sysid: int, compid: int, signed: bool) -> int:
+        """:meth:`step` on a frame's wire values (``_endpoint.decode_sensors_into``), in one
+        compiled call that also frames the HIL_ACTUATOR_CONTROLS reply into ``reply`` (its
+        length returned; ``signed`` sets the signing flag, the caller signs) and fills
+        :attr:`debug_row`."""
+        if self.mission is not None and self.mode == "AUTO":
+            s = DecodedSensors(*wire.decoded_values(int(values[0]), *values[1:10].tolist()))
+            self._t_s = s.t_s
+            for item in self.mission.update(s.t_s, s.x_m, s.v_m_s, self.reference,
+                                            self.params["ALT_RATE_MAX"]):
+                self.events.append((s.t_s, f"mission item {item} reached"))
+        g, st, out = self.controller.core_arrays()
+        fields = self.controller.debug_fields
+        if fields != self._slots_key:
+            self._law_slots = np.array([LAW_FIELDS.index(f) for f in fields], np.int64)
+            self._slots_key = fields
+        table, h0 = self.reference.table()
+        n = _step_reply(values, self.frame_dt_s, g, st, out, table, h0, self._decoded,
+                        self.debug_row, self._law_slots, reply, seq, sysid, compid, signed)
+        self._last, self._stepped = None, True
+        self._t_s = float(self._decoded[0])
+        return int(n)
 
     def command_height(self, h_m: float) -> float:
         """Fly to height ``h_m`` above the surface along a smooth quintic (switches to GUIDED).
@@ -174,35 +230,59 @@ class PlantLinkEndpoint:
         self._session = -1
         self._reply = b""
         self._seq = 0
+        self._counts = np.zeros(_codec.N_COUNTS, np.int64)
+        self._values = np.full(_endpoint.N_VALUES, math.nan)
+        self._out = np.zeros(_codec.DATAGRAM_BYTES, np.uint8)
 
     def on_datagram(self, data: bytes) -> bytes | None:
-        w = wire.decode_sensor_datagram(data, self.stats.counters, self.sysid, self.signing)
-        if w is None:
+        counts, values = self._counts, self._values
+        counts.fill(0)
+        verdict = _decode_sensors_into(data, self.sysid, counts, values) \
+            if self.signing is None else self._decode_signed(data)
+        counters = self.stats.counters
+        wire._add_counts(counters, counts.tolist())
+        if verdict != _SENSOR_OK:
+            if verdict == _SENSOR_OUT_OF_RANGE:
+                counters.out_of_range += 1
             return None
-        if w.session != self._session and self._last_stamp >= 0:
+        stamp, session = int(values[0]), int(values[10])
+        if session != self._session and self._last_stamp >= 0:
             self.stats.resets += 1  # the plant announced a new simulation
             self.vehicle.reset()
             self._last_stamp = -1
-        self._session = w.session
-        if w.time_usec == self._last_stamp:
+        self._session = session
+        if stamp == self._last_stamp:
             self.stats.duplicates += 1
             return self._reply
-        if w.time_usec < self._last_stamp:
-            if self._last_stamp - w.time_usec <= STALE_WINDOW_FRAMES * self.frame_us:
+        if stamp < self._last_stamp:
+            if self._last_stamp - stamp <= STALE_WINDOW_FRAMES * self.frame_us:
                 self.stats.stale += 1  # a late (reordered) copy of an answered frame
                 return None
             self.stats.resets += 1  # time went far backwards: a new simulation
             self.vehicle.reset()
-        elif self._last_stamp >= 0 and w.time_usec != self._last_stamp + self.frame_us:
+        elif self._last_stamp >= 0 and stamp != self._last_stamp + self.frame_us:
             self.stats.gaps += 1
-        self._last_stamp = w.time_usec
-        cmd, dbg = self.vehicle.step(wire.decode_sensors(w))
-        self._reply = wire.encode_actuators(
-            wire.actuator_wire(w.time_usec, cmd.thrust_n, cmd.elevator_rad), self._seq,
-            self.sysid, self.compid, self.signing)
+        self._last_stamp = stamp
+        out = self._out
+        n = self.vehicle.step_wire(values, out, self._seq, self.sysid, self.compid,
+                                   self.signing is not None)
+        self._reply = out[:n].tobytes() if self.signing is None else \
+            self.signing.sign(out[:n].tobytes(), self.signing.next_tail())
         self._seq = (self._seq + 1) & 0xFF
         self.stats.steps += 1
         return self._reply
+
+    def _decode_signed(self, data: bytes) -> int:
+        """Signing on: the datagram's wire values into ``_values`` (the signatures checked
+        in ``wire``); its verdict."""
+        counters = self.stats.counters
+        before = counters.out_of_range
+        w = wire.decode_sensor_datagram(data, counters, self.sysid, self.signing)
+        if w is None:
+            return _SENSOR_OUT_OF_RANGE if counters.out_of_range != before else _SENSOR_NONE
+        counters.out_of_range = before  # counted once, by on_datagram
+        self._values[:] = w
+        return _SENSOR_OK
 
     @property
     def last_stamp_us(self) -> int:

@@ -96,6 +96,12 @@ class RecordWriter:
     def append(self, row: Sequence[float]) -> None:
         self._file.write(self._row.pack(*row))
 
+    def append_array(self, rows: NDArray[np.float64]) -> None:
+        """Append a float64 row (or a 2-D block of rows) of this writer's columns."""
+        if rows.shape[-1] != len(self.columns):
+            raise ValueError(f"{rows.shape[-1]} values for {len(self.columns)} columns")
+        self._file.write(rows.astype("<f8", copy=False).tobytes())
+
     def flush(self) -> None:
         self._file.flush()
 

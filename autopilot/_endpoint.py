@@ -1,0 +1,101 @@
+"""The autopilot's side of one lockstep frame, compiled: bytes in, reply bytes out.
+
+Two calls per sensor datagram (``PlantLinkEndpoint.on_datagram`` makes them; the lockstep
+rules between them, session, duplicate, stale, stay in Python because a new session resets
+the Python-side vehicle):
+
+- :func:`decode_sensors_into`: the datagram's 11 wire values into an array (the plant-link
+  codec's scanner and field reader, ``seaskim._codec``), every drop counted.
+- :func:`step_reply`: the wire values decoded to SI (``seaskim.wire.decoded_values``), the
+  reference (``autopilot.reference.reference_at``), one control step
+  (``autopilot.laws._core.control_step``), the controls rounded as the wire carries them
+  (``seaskim.wire.actuator_values``), the HIL_ACTUATOR_CONTROLS reply framed
+  (``seaskim._codec.actuator_datagram``) and the step's debug record row filled.
+
+Nothing here is a second copy: each step of the way is the one compiled function the
+in-process runner and the Python wrappers call too. Why compiled: in Python the same chain
+(a SensorWire and DecodedSensors tuple, the Command and Debug tuples, an ActuatorWire, the
+record tuple) cost ~29 us a frame on a 2-core machine, the largest part of the exchange
+(docs/benchmarks.md, "Issue 14: the lockstep").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+import seaskim._kernels
+from autopilot.laws import _core as ctrl
+from autopilot.reference import reference_at
+from seaskim import _codec
+from seaskim._jit import cache_depends_on
+from seaskim.wire import _LOCKSTEP, _MODE_HIL, actuator_values, decoded_values
+
+cache_depends_on(__file__, *ctrl.DEPENDENCIES, seaskim._kernels.__file__, _codec.__file__,
+                 *(f.py_func.__code__.co_filename for f in (reference_at, decoded_values)))
+
+N_VALUES = 11
+"""The wire values of a sensor datagram (``_codec.sensor_values``' order)."""
+N_DECODED = 9
+"""``wire.DecodedSensors``' fields."""
+N_ROW_HEAD = 22
+"""The debug row's columns before the law fields: time_usec .. elevator_unsat_rad, then
+radar_valid, height_mode, eta_est_m, eta_mean_m, hs_est_m (``vehicle.DEBUG_COLUMNS``)."""
+
+
+@njit(cache=True)
+def decode_sensors_into(data: bytes, accept_sysid: int, counts: NDArray[np.int64],
+                        values: NDArray[np.float64]) -> int:
+    """An unsigned datagram's wire values into ``values`` (``_codec.sensor_values``), its
+    counts added to ``counts`` (C_* order): the verdict (SENSOR_*)."""
+    spans = _codec.scan_frames(data, accept_sysid, False, counts)
+    return _codec.sensor_values(data, spans, values)
+
+
+@njit(cache=True)
+def step_reply(values: NDArray[np.float64], dt_s: float, g: NDArray[np.float64],
+               st: NDArray[np.float64], out: NDArray[np.float64],
+               ref_table: NDArray[np.float64], ref_initial_h_m: float,
+               decoded: NDArray[np.float64], row: NDArray[np.float64],
+               law_slots: NDArray[np.int64], reply: NDArray[np.uint8], seq: int, sysid: int,
+               compid: int, signed: bool) -> int:
+    """One control step on a frame's wire ``values``; the reply datagram's length in
+    ``reply`` (see module doc). ``decoded`` gets the SI sensor values, ``out`` the control
+    core's output, ``row`` the debug record (``law_slots[i]``: the row column of the law's
+    i-th extra value)."""
+    stamp = np.int64(values[0])
+    t, h, hdot, v, gamma, theta, q, x, h_cal = decoded_values(
+        stamp, values[1], values[2], values[3], values[4], values[5], values[6], values[7],
+        values[8], values[9])
+    decoded[0], decoded[1], decoded[2], decoded[3], decoded[4] = t, h, hdot, v, gamma
+    decoded[5], decoded[6], decoded[7], decoded[8] = theta, q, x, h_cal
+    h_d, hdot_d, hddot_d = reference_at(ref_table, ref_initial_h_m, t)
+    ctrl.control_step(g, st, t, h, hdot, v, gamma, theta, q, h_cal, h_d, hdot_d, hddot_d,
+                      dt_s, out)
+    throttle, elevator = actuator_values(out[ctrl.O_THRUST], out[ctrl.O_ELEVATOR])
+    n = _codec.actuator_datagram(reply, stamp & 0xFFFFFFFF, stamp >> 32, _LOCKSTEP, throttle,
+                                 elevator, _MODE_HIL, seq, sysid, compid, signed)
+    debug_row(stamp, h, hdot, out, law_slots, row)
+    return n
+
+
+@njit(cache=True)
+def debug_row(stamp: int, h_m: float, hdot_m_s: float, out: NDArray[np.float64],
+              law_slots: NDArray[np.int64], row: NDArray[np.float64]) -> None:
+    """The debug record of one step (``vehicle.DEBUG_COLUMNS``) from the control core's
+    ``out``; a law field the flying law does not have is NaN."""
+    row[0], row[1], row[2] = stamp, h_m, hdot_m_s
+    for j in range(10):  # h_d_m .. lyap_ctrl
+        row[3 + j] = out[ctrl.O_H_D + j]
+    row[13], row[14] = out[ctrl.O_THRUST], out[ctrl.O_ELEVATOR]
+    row[15], row[16] = out[ctrl.O_THRUST_UNSAT], out[ctrl.O_ELEVATOR_UNSAT]
+    row[17] = 1.0 if out[ctrl.O_RADAR_VALID] != 0.0 else 0.0
+    row[18] = np.float64(int(out[ctrl.O_HEIGHT_MODE]))
+    row[19], row[20], row[21] = out[ctrl.O_ETA_EST], out[ctrl.O_ETA_MEAN], out[ctrl.O_HS_EST]
+    row[N_ROW_HEAD:] = math.nan
+    for i in range(int(out[ctrl.O_N_EXTRA])):
+        row[N_ROW_HEAD + law_slots[i]] = out[ctrl.O_EXTRA + i]
+
