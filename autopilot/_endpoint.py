@@ -66,7 +66,7 @@ def step_reply(values: NDArray[np.float64], dt_s: float, g: NDArray[np.float64],
     ``reply`` (see module doc). ``decoded`` gets the SI sensor values, ``out`` the control
     core's output, ``row`` the debug record (``law_slots[i]``: the row column of the law's
     i-th extra value)."""
-    stamp = np.int64(values[0])
+    stamp = int(values[0])
     t, h, hdot, v, gamma, theta, q, x, h_cal = decoded_values(
         stamp, values[1], values[2], values[3], values[4], values[5], values[6], values[7],
         values[8], values[9])
