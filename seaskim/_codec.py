@@ -18,8 +18,14 @@ generated formats (checked in tests/test_wire.py):
   mode u8 @80.
 
 MAVLink 2 truncates trailing zero bytes of a payload: a field beyond the received length
-reads as zero. Signing (SHA-256) stays in Python (``wire.LinkSigning``): the scanner marks a
-signed frame ``PENDING`` and the caller checks its signature.
+reads as zero.
+
+Signing (MAVLink 2 signing, docs/protocol.md "Plant-link signing") is done here too, so a
+signed datagram is also one call: on iff the ``key`` argument has 32 bytes (unsigned callers
+pass :data:`NO_KEY`, :data:`NO_SIG`, :data:`NO_STREAMS`). The state is arrays owned by
+``wire.LinkSigning``: ``sig`` = (link id, timestamp of the last datagram sent) and
+``streams``, the receiver's table of rows (link id, system id, component id, newest
+timestamp), link id -1 a free row. The hash is OpenSSL's SHA-256 (``seaskim._sha256``).
 """
 
 from __future__ import annotations
@@ -27,6 +33,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
+
+from seaskim import _sha256
+from seaskim._jit import cache_depends_on
+from seaskim._sha256 import sha256_into
+
+cache_depends_on(__file__, _sha256.__file__)
 
 Buffer = NDArray[np.uint8] | bytes
 """What the scanner reads: a datagram as bytes or a uint8 array."""
@@ -40,15 +52,28 @@ _CRC_EXTRA = (91, 185, 47)
 _FULL_LEN = (233, 28, 81)
 
 # counters (the order of wire.LinkCounters' fields)
-C_OK, C_BAD_CRC, C_MALFORMED, C_UNKNOWN, C_WRONG_SYSTEM, C_EMPTY, C_UNSIGNED = range(7)
-N_COUNTS = 7
+(C_OK, C_BAD_CRC, C_MALFORMED, C_UNKNOWN, C_WRONG_SYSTEM, C_EMPTY, C_UNSIGNED,
+ C_BAD_SIGNATURE, C_REPLAY) = range(9)
+N_COUNTS = 9
 
 # a span: kind, start, total length, payload length, status
 S_KIND, S_START, S_TOTAL, S_PLEN, S_STATUS = range(5)
-ACCEPTED, PENDING, PENDING_WRONG_SYSTEM, PENDING_MALFORMED = range(4)
-"""Span status: accepted (unsigned link, every check passed, counted ok), or (signing on) a
-signed frame whose signature the caller checks, then counts as ok, wrong system or
-malformed as the status says."""
+ACCEPTED = 0
+"""Span status: every check passed (counted ok). The scanner returns only such spans."""
+
+KEY_BYTES = 32
+SIG_TAIL_BYTES = 13
+"""What signing adds to a frame: link id (1), timestamp (6, 10 us units), signature (6)."""
+STREAMS_MAX = 32
+"""Rows of a receiver's stream table (``wire.LinkSigning.streams``)."""
+CHECK_OK, CHECK_BAD_SIGNATURE, CHECK_REPLAY = range(3)
+NO_KEY = np.zeros(0, np.uint8)
+"""The ``key`` of an unsigned link."""
+NO_SIG = np.zeros(2, np.int64)
+"""The ``sig`` of an unsigned link (not touched)."""
+NO_STREAMS = np.zeros((0, 4), np.int64)
+"""The ``streams`` of an unsigned link."""
+_SCRATCH_BYTES = 512  # ctx (128) + digest (32) + key and the longest frame (32 + 267 + 7)
 
 
 @njit(cache=True)
@@ -64,16 +89,84 @@ def crc_x25(buf: Buffer, start: int, end: int, extra: int) -> int:
 
 
 @njit(cache=True)
-def scan_frames(buf: Buffer, accept_sysid: int, signing: bool,
-                counts: NDArray[np.int64]) -> NDArray[np.int64]:
-    """The frames of a datagram that pass (rows of S_*), every drop counted in ``counts``.
+def _digest(buf: Buffer, start: int, n: int, key: NDArray[np.uint8],
+            scratch: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """SHA-256(key + ``buf[start:start + n]``), in ``scratch`` (_SCRATCH_BYTES): the digest."""
+    msg = scratch[160:]
+    msg[:KEY_BYTES] = key
+    for j in range(n):
+        msg[KEY_BYTES + j] = buf[start + j]
+    sha256_into(msg, KEY_BYTES + n, scratch[128:160], scratch[:128])
+    return scratch[128:160]
+
+
+@njit(cache=True)
+def sign_frame(buf: NDArray[np.uint8], start: int, n: int, key: NDArray[np.uint8],
+               link_id: int, timestamp: int) -> int:
+    """Sign the frame of ``n`` bytes at ``buf[start]`` (framed with incompat flag 0x01,
+    through its CRC): writes the link id, the 48-bit ``timestamp`` (10 us units) and the
+    6-byte signature, the first bytes of SHA-256(key + frame + link id + timestamp), after
+    it. Returns the signed frame's length, ``n + 13``."""
+    t = start + n
+    buf[t] = link_id & 0xFF
+    for j in range(6):
+        buf[t + 1 + j] = (timestamp >> (8 * j)) & 0xFF
+    d = _digest(buf, start, n + 7, key, np.empty(_SCRATCH_BYTES, np.uint8))
+    buf[t + 7:t + SIG_TAIL_BYTES] = d[:6]
+    return n + SIG_TAIL_BYTES
+
+
+@njit(cache=True)
+def check_frame(buf: Buffer, start: int, total: int, key: NDArray[np.uint8],
+                streams: NDArray[np.int64]) -> int:
+    """Check the signed frame of ``total`` bytes at ``buf[start]``: CHECK_OK,
+    CHECK_BAD_SIGNATURE (another key, or altered) or CHECK_REPLAY (its timestamp is older
+    than the newest of its stream (link id, system, component) in ``streams``; equal is
+    accepted). A stream's timestamp is recorded only once the signature checks out. A new
+    stream takes a free row (link id -1), or when the table is full the row with the
+    smallest timestamp (that stream's replay protection is lost; only frames signed with the
+    key can evict)."""
+    d = _digest(buf, start, total - 6, key, np.empty(_SCRATCH_BYTES, np.uint8))
+    for j in range(6):
+        if d[j] != buf[start + total - 6 + j]:
+            return CHECK_BAD_SIGNATURE
+    t = start + total - SIG_TAIL_BYTES
+    link = int(buf[t])
+    ts = 0
+    for j in range(6):
+        ts |= int(buf[t + 1 + j]) << (8 * j)
+    sysid, compid = int(buf[start + 5]), int(buf[start + 6])
+    free = oldest = -1
+    for r in range(streams.shape[0]):
+        if streams[r, 0] == link and streams[r, 1] == sysid and streams[r, 2] == compid:
+            if ts < streams[r, 3]:
+                return CHECK_REPLAY
+            streams[r, 3] = ts
+            return CHECK_OK
+        if streams[r, 0] < 0:
+            if free < 0:
+                free = r
+        elif oldest < 0 or streams[r, 3] < streams[oldest, 3]:
+            oldest = r
+    r = free if free >= 0 else oldest
+    if r >= 0:
+        streams[r, 0], streams[r, 1], streams[r, 2], streams[r, 3] = link, sysid, compid, ts
+    return CHECK_OK
+
+
+@njit(cache=True)
+def scan_frames(buf: Buffer, accept_sysid: int, counts: NDArray[np.int64],
+                key: NDArray[np.uint8], streams: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The frames of a datagram that pass (rows of S_*, all ACCEPTED), every drop counted in
+    ``counts``.
 
     Garbage before or between frames is skipped to the next start byte (counted malformed);
     a short or cut frame ends the scan; a bad CRC resynchronises one byte on. Checks in order:
-    known id, CRC, (signing on: signed, else counted unsigned), system id (``accept_sysid`` < 0:
-    any), payload not longer than the message. ``accept_sysid`` and the length are checked
-    before the signature only as status bits: the caller counts them after the signature.
+    known id, CRC, (signing on, ``key`` of 32 bytes: signed, else counted unsigned; then
+    :func:`check_frame` against ``streams``), system id (``accept_sysid`` < 0: any), payload
+    not longer than the message.
     """
+    signing = key.shape[0] == KEY_BYTES
     n = len(buf)
     spans = np.empty((n // 12 + 1, 5), np.int64)
     k = 0
@@ -94,7 +187,7 @@ def scan_frames(buf: Buffer, accept_sysid: int, signing: bool,
             counts[C_MALFORMED] += 1
             break
         plen, incompat = int(buf[i + 1]), int(buf[i + 2])
-        total = 12 + plen + (13 if incompat & 1 else 0)
+        total = 12 + plen + (SIG_TAIL_BYTES if incompat & 1 else 0)
         if n - i < total:
             counts[C_MALFORMED] += 1
             break
@@ -112,29 +205,22 @@ def scan_frames(buf: Buffer, accept_sysid: int, signing: bool,
             counts[C_BAD_CRC] += 1
             i += 1
             continue
-        wrong = accept_sysid >= 0 and int(buf[i + 5]) != accept_sysid
-        long = plen > _FULL_LEN[kind]
         if signing:
-            if not incompat & 1:
-                counts[C_UNSIGNED] += 1
+            verdict = check_frame(buf, i, total, key, streams) if incompat & 1 else -1
+            if verdict != CHECK_OK:
+                counts[C_UNSIGNED if verdict < 0 else C_BAD_SIGNATURE
+                       if verdict == CHECK_BAD_SIGNATURE else C_REPLAY] += 1
                 i += total
                 continue
-            status = (PENDING_WRONG_SYSTEM if wrong else PENDING_MALFORMED if long
-                      else PENDING)
-        elif wrong:
+        if accept_sysid >= 0 and int(buf[i + 5]) != accept_sysid:
             counts[C_WRONG_SYSTEM] += 1
-            i += total
-            continue
-        elif long:
+        elif plen > _FULL_LEN[kind]:
             counts[C_MALFORMED] += 1
-            i += total
-            continue
         else:
-            status = ACCEPTED
             counts[C_OK] += 1
-        spans[k, S_KIND], spans[k, S_START], spans[k, S_TOTAL] = kind, i, total
-        spans[k, S_PLEN], spans[k, S_STATUS] = plen, status
-        k += 1
+            spans[k, S_KIND], spans[k, S_START], spans[k, S_TOTAL] = kind, i, total
+            spans[k, S_PLEN], spans[k, S_STATUS] = plen, ACCEPTED
+            k += 1
         i += total
     return spans[:k]
 
@@ -345,8 +431,17 @@ def actuator_payload(t_lo: int, t_hi: int, flags: int, throttle: float, elevator
 
 
 DATAGRAM_BYTES = 512
-"""Room for the largest datagram the encoders write (two unsigned sensor frames: 2 x 12 +
+"""Room for the largest datagram the encoders write (two signed sensor frames: 2 x 25 +
 233 + 28)."""
+
+
+@njit(cache=True)
+def _sealed(out: NDArray[np.uint8], start: int, end: int, key: NDArray[np.uint8],
+            sig: NDArray[np.int64]) -> int:
+    """The end of the frame ``out[start:end]``, signed with ``sig``'s tail if ``key`` is."""
+    if key.shape[0] != KEY_BYTES:
+        return end
+    return start + sign_frame(out, start, end - start, key, sig[0], sig[1])
 
 
 @njit(cache=True)
@@ -354,51 +449,65 @@ def sensor_datagram(out: NDArray[np.uint8], t_lo: int, t_hi: int, radar_z_m: flo
                     radar_vz_m_s: float, q_w: float, q_y: float, pitchspeed_rad_s: float,
                     x_m: float, z_m: float, vx_m_s: float, vz_m_s: float, session: int,
                     frame_id: int, estimator_type: int, seq: int, sysid: int, compid: int,
-                    signed: bool) -> tuple[int, int]:
-    """ODOMETRY then LOCAL_POSITION_NED (sequence numbers seq, seq + 1) into ``out``: the
-    end offsets of the two frames."""
+                    key: NDArray[np.uint8], sig: NDArray[np.int64]) -> int:
+    """ODOMETRY then LOCAL_POSITION_NED (sequence numbers seq, seq + 1) into ``out``; with a
+    32-byte ``key`` both signed with the same tail (link id ``sig[0]``, timestamp ``sig[1]``
+    after it is incremented by one). Returns the datagram's length."""
+    signed = key.shape[0] == KEY_BYTES
+    if signed:
+        sig[1] += 1
     odom, lpos = sensor_payloads(t_lo, t_hi, radar_z_m, radar_vz_m_s, q_w, q_y,
                                  pitchspeed_rad_s, x_m, z_m, vx_m_s, vz_m_s, session, frame_id,
                                  estimator_type)
     a = write_frame(out, 0, KINDS[K_ODOM], _CRC_EXTRA[K_ODOM], odom, seq, sysid, compid,
                     signed)
+    a = _sealed(out, 0, a, key, sig)
     b = write_frame(out, a, KINDS[K_LPOS], _CRC_EXTRA[K_LPOS], lpos, seq + 1, sysid, compid,
                     signed)
-    return a, b
+    return _sealed(out, a, b, key, sig)
 
 
 @njit(cache=True)
 def actuator_datagram(out: NDArray[np.uint8], t_lo: int, t_hi: int, flags: int,
                       throttle: float, elevator: float, mode: int, seq: int, sysid: int,
-                      compid: int, signed: bool) -> int:
-    """HIL_ACTUATOR_CONTROLS into ``out``: the end offset of the frame."""
+                      compid: int, key: NDArray[np.uint8], sig: NDArray[np.int64]) -> int:
+    """HIL_ACTUATOR_CONTROLS into ``out`` (signed as :func:`sensor_datagram` signs): the
+    datagram's length."""
+    signed = key.shape[0] == KEY_BYTES
+    if signed:
+        sig[1] += 1
     payload = actuator_payload(t_lo, t_hi, flags, throttle, elevator, mode)
-    return write_frame(out, 0, KINDS[K_HACT], _CRC_EXTRA[K_HACT], payload, seq, sysid, compid,
-                       signed)
+    n = write_frame(out, 0, KINDS[K_HACT], _CRC_EXTRA[K_HACT], payload, seq, sysid, compid,
+                    signed)
+    return _sealed(out, 0, n, key, sig)
 
 
 @njit(cache=True)
-def decode_sensor_bytes(data: bytes, accept_sysid: int) -> tuple[
+def decode_sensor_bytes(data: Buffer, accept_sysid: int, key: NDArray[np.uint8],
+                        streams: NDArray[np.int64]) -> tuple[
         int, float, float, float, float, float, float, float, float, float, float, float,
-        int, int, int, int, int, int, int]:
-    """An unsigned link's sensor datagram in one call: (verdict (SENSOR_*), the 11 values of
-    :func:`sensor_values`, the 7 counts C_*)."""
+        int, int, int, int, int, int, int, int, int]:
+    """A sensor datagram in one call (signing on iff ``key`` has 32 bytes: see
+    :func:`scan_frames`): (verdict (SENSOR_*), the 11 values of :func:`sensor_values`, the
+    9 counts C_*)."""
     counts = np.zeros(N_COUNTS, np.int64)
-    spans = scan_frames(data, accept_sysid, False, counts)
+    spans = scan_frames(data, accept_sysid, counts, key, streams)
     v = np.full(11, np.nan)
     verdict = sensor_values(data, spans, v)
     return (verdict, v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10],
-            counts[0], counts[1], counts[2], counts[3], counts[4], counts[5], counts[6])
+            counts[0], counts[1], counts[2], counts[3], counts[4], counts[5], counts[6],
+            counts[7], counts[8])
 
 
 @njit(cache=True)
-def decode_actuator_bytes(data: bytes, accept_sysid: int) -> tuple[
-        bool, int, float, float, float, int, int, int, int, int, int, int]:
-    """An unsigned link's actuator datagram in one call: (found, out of range, time_usec,
-    controls[0], controls[1], the 7 counts C_*)."""
+def decode_actuator_bytes(data: Buffer, accept_sysid: int, key: NDArray[np.uint8],
+                          streams: NDArray[np.int64]) -> tuple[
+        bool, int, float, float, float, int, int, int, int, int, int, int, int, int]:
+    """An actuator datagram in one call (signing as :func:`decode_sensor_bytes`): (found,
+    out of range, time_usec, controls[0], controls[1], the 9 counts C_*)."""
     counts = np.zeros(N_COUNTS, np.int64)
-    spans = scan_frames(data, accept_sysid, False, counts)
+    spans = scan_frames(data, accept_sysid, counts, key, streams)
     v = np.zeros(3)
     found, bad = actuator_values(data, spans, v)
     return (found, bad, v[0], v[1], v[2], counts[0], counts[1], counts[2], counts[3],
-            counts[4], counts[5], counts[6])
+            counts[4], counts[5], counts[6], counts[7], counts[8])

@@ -25,7 +25,6 @@ a message, most of the lockstep budget (benchmarks/codec.py).
 
 from __future__ import annotations
 
-import hashlib
 import math
 import struct
 import threading
@@ -199,52 +198,75 @@ def signing_timestamp_now() -> int:
 
 
 class LinkSigning:
-    """MAVLink 2 message signing for the plant link (docs/protocol.md, "Signing").
+    """MAVLink 2 message signing for the plant link (docs/protocol.md, "Plant-link signing").
 
-    Sender: :meth:`next_tail` gives the link id and a timestamp that grows by one per
-    datagram; every frame of one datagram carries the same tail, so a retransmission is the
-    same bytes. Receiver: :meth:`check` verifies the 48-bit SHA-256 signature and that the
-    timestamp never decreases per stream (link id, system, component). Equal is accepted: it
-    can only be a copy of the newest datagram, which the lockstep rules answer as a
-    duplicate. A stream's timestamp is recorded only once the signature checks out, so a
-    forged far-future timestamp cannot block the genuine stream.
+    The state is three arrays the compiled codec (``seaskim._codec``) reads and updates, so
+    that a signed datagram is encoded or decoded in one compiled call: ``key`` (uint8[32]),
+    ``sig`` (int64[2]: link id, timestamp of the last datagram sent) and ``streams``
+    (int64[STREAMS_MAX, 4]: rows of link id, system id, component id, newest timestamp;
+    link id -1 a free row).
+
+    Sender: each datagram takes the next timestamp (one more than the last); every frame of
+    one datagram carries the same tail, so a retransmission is the same bytes. Receiver:
+    the 48-bit SHA-256 signature is verified and the timestamp must never decrease per
+    stream (link id, system, component). Equal is accepted: it can only be a copy of the
+    newest datagram, which the lockstep rules answer as a duplicate. A stream's timestamp
+    is recorded only once the signature checks out, so a forged far-future timestamp cannot
+    block the genuine stream. The table holds STREAMS_MAX streams; a new stream when it is
+    full replaces the one with the smallest timestamp (only a holder of the key can cause
+    that; the plant link has one stream each way).
     """
 
     def __init__(self, key: bytes, link_id: int = 0, timestamp: int | None = None) -> None:
-        if len(key) != 32:
+        if len(key) != _codec.KEY_BYTES:
             raise ValueError(f"a signing key has 32 bytes, got {len(key)}")
-        self.link_id = link_id & 0xFF
-        self.timestamp = signing_timestamp_now() if timestamp is None else timestamp
-        self._keyed = hashlib.sha256(key)
-        self._streams: dict[tuple[int, int, int], int] = {}
+        self.key: NDArray[np.uint8] = np.frombuffer(bytes(key), np.uint8).copy()
+        self.sig: NDArray[np.int64] = np.array(
+            [link_id & 0xFF, signing_timestamp_now() if timestamp is None else timestamp],
+            np.int64)
+        self.streams: NDArray[np.int64] = np.full((_codec.STREAMS_MAX, 4), -1, np.int64)
+
+    @property
+    def link_id(self) -> int:
+        return int(self.sig[0])
+
+    @link_id.setter
+    def link_id(self, value: int) -> None:
+        self.sig[0] = value & 0xFF
+
+    @property
+    def timestamp(self) -> int:
+        """The signing timestamp of the last datagram sent (10 us units since 2015)."""
+        return int(self.sig[1])
+
+    @timestamp.setter
+    def timestamp(self, value: int) -> None:
+        self.sig[1] = value
 
     def next_tail(self) -> bytes:
         """Link id + 48-bit timestamp (7 bytes) for the next datagram."""
-        self.timestamp += 1
+        self.sig[1] += 1
         return _SIG_TAIL.pack(self.link_id, self.timestamp & 0xFFFFFFFF,
                               (self.timestamp >> 32) & 0xFFFF)
 
     def sign(self, body: bytes, tail: bytes) -> bytes:
-        """``body`` (an incompat-0x01 frame through its CRC) + tail + signature."""
-        h = self._keyed.copy()
-        h.update(body)
-        h.update(tail)
-        return body + tail + h.digest()[:6]
+        """``body`` (an incompat-0x01 frame through its CRC) + tail + signature
+        (``_codec.sign_frame``)."""
+        link_id, lo, hi = _SIG_TAIL.unpack(tail)
+        buf = np.zeros(len(body) + _codec.SIG_TAIL_BYTES, np.uint8)
+        buf[:len(body)] = np.frombuffer(body, np.uint8)
+        n = _codec.sign_frame(buf, 0, len(body), self.key, link_id, lo | (hi << 32))
+        return buf[:n].tobytes()
 
     def check(self, whole: bytes, sysid: int, compid: int) -> str | None:
         """None if the signed frame ``whole`` is genuine and not a replay, else the reason
-        (``bad_signature`` or ``replay``)."""
-        h = self._keyed.copy()
-        h.update(whole[:-6])
-        if h.digest()[:6] != whole[-6:]:
-            return "bad_signature"
-        link_id, lo, hi = _SIG_TAIL.unpack_from(whole, len(whole) - 13)
-        ts = lo | (hi << 32)
-        key = (link_id, sysid, compid)
-        if ts < self._streams.get(key, -1):
-            return "replay"
-        self._streams[key] = ts
-        return None
+        (``bad_signature`` or ``replay``); ``_codec.check_frame``, whose stream is the
+        frame's own (link id, system, component): ``sysid`` and ``compid`` must be its
+        header's (ValueError otherwise)."""
+        if len(whole) < 12 + _codec.SIG_TAIL_BYTES or (whole[5], whole[6]) != (sysid, compid):
+            raise ValueError("check: not a signed frame from (sysid, compid)")
+        why = _codec.check_frame(whole, 0, len(whole), self.key, self.streams)
+        return (None, "bad_signature", "replay")[why]
 
 
 _SIG_TAIL = struct.Struct("<BIH")
@@ -280,32 +302,37 @@ def _out_buffer() -> NDArray[np.uint8]:
     return buf
 
 
+def _signing_arrays(signing: LinkSigning | None) -> tuple[
+        NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]:
+    """(key, sig, streams) for the compiled codec (``_codec.NO_*`` when unsigned)."""
+    if signing is None:
+        return _codec.NO_KEY, _codec.NO_SIG, _codec.NO_STREAMS
+    return signing.key, signing.sig, signing.streams
+
+
 def encode_sensors(w: SensorWire, seq: int, sysid: int, compid: int,
                    signing: LinkSigning | None = None) -> bytes:
     """Plant side: one datagram (ODOMETRY + LOCAL_POSITION_NED) for a frame (signed when
-    ``signing`` is given)."""
+    ``signing`` is given); one compiled call."""
     out = _out_buffer()
     lo, hi = _stamp_halves(w.time_usec)
-    a, b = _codec.sensor_datagram(out, lo, hi, w.radar_z_m, w.radar_vz_m_s, w.q_w, w.q_y,
-                                  w.pitchspeed_rad_s, w.x_m, w.z_m, w.vx_m_s, w.vz_m_s,
-                                  w.session, _LOCAL_FRD, _LIDAR, seq, sysid, compid,
-                                  signing is not None)
-    if signing is None:
-        return out[:b].tobytes()
-    tail = signing.next_tail()
-    return signing.sign(out[:a].tobytes(), tail) + signing.sign(out[a:b].tobytes(), tail)
+    key, sig, _ = _signing_arrays(signing)
+    n = _codec.sensor_datagram(out, lo, hi, w.radar_z_m, w.radar_vz_m_s, w.q_w, w.q_y,
+                               w.pitchspeed_rad_s, w.x_m, w.z_m, w.vx_m_s, w.vz_m_s,
+                               w.session, _LOCAL_FRD, _LIDAR, seq, sysid, compid, key, sig)
+    return out[:n].tobytes()
 
 
 def encode_actuators(w: ActuatorWire, seq: int, sysid: int, compid: int,
                      signing: LinkSigning | None = None) -> bytes:
-    """Autopilot side: one HIL_ACTUATOR_CONTROLS datagram (signed when ``signing`` is given)."""
+    """Autopilot side: one HIL_ACTUATOR_CONTROLS datagram (signed when ``signing`` is given);
+    one compiled call."""
     out = _out_buffer()
     lo, hi = _stamp_halves(w.time_usec)
+    key, sig, _ = _signing_arrays(signing)
     n = _codec.actuator_datagram(out, lo, hi, _LOCKSTEP, w.throttle, w.elevator, _MODE_HIL,
-                                 seq, sysid, compid, signing is not None)
-    if signing is None:
-        return out[:n].tobytes()
-    return signing.sign(out[:n].tobytes(), signing.next_tail())
+                                 seq, sysid, compid, key, sig)
+    return out[:n].tobytes()
 
 
 @dataclass
@@ -332,7 +359,7 @@ class LinkCounters:
 
 
 _COUNTER_FIELDS = ("frames_ok", "bad_crc", "malformed", "unknown_msg", "wrong_system",
-                   "empty", "unsigned")  # the order of _codec's C_* slots
+                   "empty", "unsigned", "bad_signature", "replay")  # _codec's C_* slots
 
 
 def _add_counts(counters: LinkCounters, values: Sequence[int]) -> None:
@@ -345,37 +372,15 @@ def _add_counts(counters: LinkCounters, values: Sequence[int]) -> None:
 
 def _scan(data: bytes, counters: LinkCounters, accept_sysid: int | None,
           signing: LinkSigning | None) -> tuple[NDArray[np.uint8], NDArray[np.int64]]:
-    """The datagram as bytes and its frames that pass (``_codec.scan_frames``; with
-    ``signing`` each signed frame's signature is checked here), every drop counted."""
+    """The datagram as bytes and its frames that pass (``_codec.scan_frames``, which also
+    checks signatures with ``signing``), every drop counted."""
     buf = np.frombuffer(data, np.uint8)
     counts = np.zeros(_codec.N_COUNTS, np.int64)
-    spans = _codec.scan_frames(buf, -1 if accept_sysid is None else accept_sysid,
-                               signing is not None, counts)
-    if signing is not None:
-        _check_signatures(data, spans, counts, signing, counters)
+    key, _, streams = _signing_arrays(signing)
+    spans = _codec.scan_frames(buf, -1 if accept_sysid is None else accept_sysid, counts,
+                               key, streams)
     _add_counts(counters, counts.tolist())
     return buf, spans
-
-
-def _check_signatures(data: bytes, spans: NDArray[np.int64], counts: NDArray[np.int64],
-                      signing: LinkSigning, counters: LinkCounters) -> None:
-    """Signing on: each pending frame's signature (then the system and length verdicts the
-    scanner left pending); a frame that passes becomes ACCEPTED."""
-    for row in spans:
-        start, total, status = int(row[_codec.S_START]), int(row[_codec.S_TOTAL]), int(
-            row[_codec.S_STATUS])
-        why = signing.check(data[start:start + total], data[start + 5], data[start + 6])
-        if why == "replay":
-            counters.replay += 1
-        elif why is not None:
-            counters.bad_signature += 1
-        elif status == _codec.PENDING_WRONG_SYSTEM:
-            counts[_codec.C_WRONG_SYSTEM] += 1
-        elif status == _codec.PENDING_MALFORMED:
-            counts[_codec.C_MALFORMED] += 1
-        else:
-            row[_codec.S_STATUS] = _codec.ACCEPTED
-            counts[_codec.C_OK] += 1
 
 
 def iter_frames(data: bytes, counters: LinkCounters, accept_sysid: int | None,
@@ -424,15 +429,11 @@ def decode_sensor_datagram(data: bytes, counters: LinkCounters,
                            signing: LinkSigning | None = None) -> SensorWire | None:
     """Autopilot side: a datagram -> SensorWire, or None unless both messages of one stamp
     arrived intact with every value in range (:func:`sensors_in_range`)."""
-    if signing is None:  # one compiled call
-        r = _codec.decode_sensor_bytes(data, -1 if accept_sysid is None else accept_sysid)
-        verdict, v = r[0], r[1:12]
-        _add_counts(counters, r[12:])
-    else:
-        buf, spans = _scan(data, counters, accept_sysid, signing)
-        out = np.full(11, np.nan)
-        verdict = _codec.sensor_values(buf, spans, out)
-        v = tuple(out.tolist())
+    key, _, streams = _signing_arrays(signing)
+    r = _codec.decode_sensor_bytes(data, -1 if accept_sysid is None else accept_sysid, key,
+                                   streams)
+    verdict, v = r[0], r[1:12]
+    _add_counts(counters, r[12:])
     if verdict == _codec.SENSOR_NONE:
         return None
     if verdict == _codec.SENSOR_OUT_OF_RANGE:
@@ -446,15 +447,11 @@ def decode_actuator_datagram(data: bytes, counters: LinkCounters,
                              signing: LinkSigning | None = None) -> ActuatorWire | None:
     """Plant side: a datagram -> the last HIL_ACTUATOR_CONTROLS in it whose controls are
     finite and within MAX_ABS_CONTROL, or None."""
-    if signing is None:  # one compiled call
-        r = _codec.decode_actuator_bytes(data, -1 if accept_sysid is None else accept_sysid)
-        found, bad, t, c0, c1 = r[:5]
-        _add_counts(counters, r[5:])
-    else:
-        buf, spans = _scan(data, counters, accept_sysid, signing)
-        out = np.zeros(3)
-        found, bad = _codec.actuator_values(buf, spans, out)
-        t, c0, c1 = out.tolist()
+    key, _, streams = _signing_arrays(signing)
+    r = _codec.decode_actuator_bytes(data, -1 if accept_sysid is None else accept_sysid, key,
+                                     streams)
+    found, bad, t, c0, c1 = r[:5]
+    _add_counts(counters, r[5:])
     counters.out_of_range += bad
     if not found:
         return None
