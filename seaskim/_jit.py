@@ -1,7 +1,7 @@
 """numba's compile cache, kept honest: :func:`cache_depends_on`.
 
-Every compiled module (``seaskim._kernels``, ``seaskim._codec``, ``seaskim.wire``,
-``sitl_plant._core``, ``autopilot.laws._core``, ``autopilot.reference``,
+Every compiled module (``seaskim._kernels``, ``seaskim._codec``, ``seaskim._sha256``,
+``seaskim.wire``, ``sitl_plant._core``, ``autopilot.laws._core``, ``autopilot.reference``,
 ``gcs_tools.flight.loop``) compiles with ``cache=True`` so that a flight never recompiles
 (the cache lives in each package's ``__pycache__``; ``NUMBA_CACHE_DIR`` moves it, e.g. in a
 read-only install). numba keys a cached function on its own file only, though a compiled

@@ -16,6 +16,7 @@ from __future__ import annotations
 import _hashlib  # noqa: F401  (loads libcrypto into the process)
 import ctypes
 import ctypes.util
+from typing import Any
 
 import llvmlite.binding as llvm
 import numpy as np
@@ -47,10 +48,11 @@ def _libcrypto_path() -> str:
 
 
 llvm.load_library_permanently(_libcrypto_path())
-_init = types.ExternalFunction("SHA256_Init", types.intc(types.voidptr))
-_update = types.ExternalFunction("SHA256_Update",
-                                 types.intc(types.voidptr, types.voidptr, types.uintp))
-_final = types.ExternalFunction("SHA256_Final", types.intc(types.voidptr, types.voidptr))
+# typed Any: to mypy, calling an ExternalFunction builds a numba signature
+_init: Any = types.ExternalFunction("SHA256_Init", types.intc(types.voidptr))
+_update: Any = types.ExternalFunction("SHA256_Update",
+                                      types.intc(types.voidptr, types.voidptr, types.uintp))
+_final: Any = types.ExternalFunction("SHA256_Final", types.intc(types.voidptr, types.voidptr))
 
 
 @njit(cache=True)
