@@ -248,3 +248,14 @@ def test_stream_recorded_only_after_the_signature_checks() -> None:
     c = LinkCounters()
     assert wire.decode_actuator_datagram(forged, c, SYS, rx) is None and c.bad_signature == 1
     assert wire.decode_actuator_datagram(_signed_from(SYS, 1), c, SYS, rx) is not None
+
+
+def test_the_codec_cache_stamp_covers_the_hash_module() -> None:
+    """The cached codec is stale when seaskim/_sha256.py changes (its helpers are compiled
+    into the codec's functions)."""
+    from seaskim import _sha256
+
+    stamp = _codec.scan_frames._cache._impl.locator.get_source_stamp()  # type: ignore[attr-defined]
+    for mod in (_codec, _sha256):
+        with open(mod.__file__, "rb") as f:  # type: ignore[arg-type]
+            assert hashlib.sha256(f.read()).digest() in stamp, mod.__name__
