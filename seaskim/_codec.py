@@ -3,7 +3,9 @@ and the range checks of the three plant-link messages (``seaskim.wire`` is its i
 
 Why compiled: the codec runs twice per frame on each side of the lockstep; in Python it cost
 about 8 us to decode a sensor datagram and 4 us to encode one (benchmarks/lockstep.py,
-docs/benchmarks.md), a third of the exchange. Here the whole decode is one call.
+docs/benchmarks.md), a third of the exchange. Here the whole decode is one call. Signing
+done in Python (hashlib, the frames sliced and checked one by one) cost another ~20 us per
+exchange; here a signed datagram is one call too.
 
 Byte layouts are the messages' MAVLink wire order (fields sorted by size), from pymavlink's
 generated formats (checked in tests/test_wire.py):
