@@ -41,18 +41,31 @@ N_VALUES = 11
 """The wire values of a sensor datagram (``_codec.sensor_values``' order)."""
 N_DECODED = 9
 """``wire.DecodedSensors``' fields."""
+C_OUT_OF_RANGE = _codec.N_COUNTS
+"""The count after the codec's C_* ones in :func:`decode_sensors_into`: values out of range."""
+N_COUNTS = _codec.N_COUNTS + 1
 N_ROW_HEAD = 22
 """The debug row's columns before the law fields: time_usec .. elevator_unsat_rad, then
 radar_valid, height_mode, eta_est_m, eta_mean_m, hs_est_m (``vehicle.DEBUG_COLUMNS``)."""
 
 
 @njit(cache=True)
-def decode_sensors_into(data: bytes, accept_sysid: int, counts: NDArray[np.int64],
-                        values: NDArray[np.float64]) -> int:
-    """An unsigned datagram's wire values into ``values`` (``_codec.sensor_values``), its
-    counts added to ``counts`` (C_* order): the verdict (SENSOR_*)."""
-    spans = _codec.scan_frames(data, accept_sysid, False, counts)
-    return _codec.sensor_values(data, spans, values)
+def decode_sensors_into(data: bytes, accept_sysid: int, key: NDArray[np.uint8],
+                        streams: NDArray[np.int64], counts: NDArray[np.int64],
+                        values: NDArray[np.float64]) -> tuple[int, int, int, int]:
+    """A datagram's wire values into ``values`` (``_codec.sensor_values``; signed frames
+    checked with ``key`` and ``streams`` when ``key`` is a key, ``_codec.scan_frames``), its
+    counts added to ``counts`` (C_* order, then out of range): (the verdict (SENSOR_*), the
+    stamp (us), the session, how many drops were counted)."""
+    before = counts.sum() - counts[_codec.C_OK]
+    spans = _codec.scan_frames(data, accept_sysid, counts, key, streams)
+    verdict = _codec.sensor_values(data, spans, values)
+    if verdict == _codec.SENSOR_OUT_OF_RANGE:
+        counts[C_OUT_OF_RANGE] += 1
+    dropped = counts.sum() - counts[_codec.C_OK] - before
+    if verdict != _codec.SENSOR_OK:
+        return verdict, -1, -1, dropped
+    return verdict, int(values[0]), int(values[10]), dropped
 
 
 @njit(cache=True)
@@ -61,9 +74,10 @@ def step_reply(values: NDArray[np.float64], dt_s: float, g: NDArray[np.float64],
                ref_table: NDArray[np.float64], ref_initial_h_m: float,
                decoded: NDArray[np.float64], row: NDArray[np.float64],
                law_slots: NDArray[np.int64], reply: NDArray[np.uint8], seq: int, sysid: int,
-               compid: int, signed: bool) -> int:
+               compid: int, key: NDArray[np.uint8], sig: NDArray[np.int64]) -> int:
     """One control step on a frame's wire ``values``; the reply datagram's length in
-    ``reply`` (see module doc). ``decoded`` gets the SI sensor values, ``out`` the control
+    ``reply`` (see module doc; signed with ``key`` when it is a key, ``sig`` the signing
+    stream's link id and last timestamp). ``decoded`` gets the SI sensor values, ``out`` the control
     core's output, ``row`` the debug record (``law_slots[i]``: the row column of the law's
     i-th extra value)."""
     stamp = int(values[0])
@@ -77,7 +91,7 @@ def step_reply(values: NDArray[np.float64], dt_s: float, g: NDArray[np.float64],
                       dt_s, out)
     throttle, elevator = actuator_values(out[ctrl.O_THRUST], out[ctrl.O_ELEVATOR])
     n = _codec.actuator_datagram(reply, stamp & 0xFFFFFFFF, stamp >> 32, _LOCKSTEP, throttle,
-                                 elevator, _MODE_HIL, seq, sysid, compid, signed)
+                                 elevator, _MODE_HIL, seq, sysid, compid, key, sig)
     debug_row(stamp, h, hdot, out, law_slots, row)
     return n
 

@@ -237,7 +237,6 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
             if plant_peer is not None and addr != plant_peer:
                 foreign += 1  # queued before the socket was connected
                 continue
-            steps_before = endpoint.stats.steps
             reply = endpoint.on_datagram(data)
             if reply is None:
                 continue
@@ -252,7 +251,7 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
             if link_lost:
                 link_lost = False
                 print("autopilot: plant link back", file=log, flush=True)
-            if debug is not None and endpoint.stats.steps != steps_before:
+            if debug is not None and endpoint.stepped:
                 debug.append_array(vehicle.debug_row)
             if last_plant >= next_telemetry:
                 return  # let telemetry and the GCS link run between plant frames

@@ -70,8 +70,9 @@ def debug_extras(fields: tuple[str, ...], d: Debug) -> tuple[float, ...]:
 
 _step_reply = _endpoint.step_reply
 _decode_sensors_into = _endpoint.decode_sensors_into
-_SENSOR_OK, _SENSOR_NONE, _SENSOR_OUT_OF_RANGE = (_codec.SENSOR_OK, _codec.SENSOR_NONE,
-                                                  _codec.SENSOR_OUT_OF_RANGE)
+_SENSOR_OK = _codec.SENSOR_OK
+_COUNT_FIELDS = (*wire._COUNTER_FIELDS, "out_of_range")  # _endpoint.decode_sensors_into's
+assert len(_COUNT_FIELDS) == _endpoint.N_COUNTS
 assert _endpoint.N_ROW_HEAD + len(LAW_FIELDS) == len(DEBUG_COLUMNS)
 
 STALE_WINDOW_FRAMES = 50
@@ -144,11 +145,12 @@ class Vehicle:
         return cmd, dbg
 
     def step_wire(self, values: NDArray[np.float64], reply: NDArray[np.uint8], seq: int,
-                  sysid: int, compid: int, signed: bool) -> int:
+                  sysid: int, compid: int, key: NDArray[np.uint8] = _codec.NO_KEY,
+                  sig: NDArray[np.int64] = _codec.NO_SIG) -> int:
         """:meth:`step` on a frame's wire values (``_endpoint.decode_sensors_into``), in one
         compiled call that also frames the HIL_ACTUATOR_CONTROLS reply into ``reply`` (its
-        length returned; ``signed`` sets the signing flag, the caller signs) and fills
-        :attr:`debug_row`."""
+        length returned; signed when ``key`` is a key: ``wire.LinkSigning``'s arrays) and
+        fills :attr:`debug_row`."""
         if self.mission is not None and self.mode == "AUTO":
             s = DecodedSensors(*wire.decoded_values(int(values[0]), *values[1:10].tolist()))
             self._t_s = s.t_s
@@ -162,7 +164,7 @@ class Vehicle:
             self._slots_key = fields
         table, h0 = self.reference.table()
         n = _step_reply(values, self.frame_dt_s, g, st, out, table, h0, self._decoded,
-                        self.debug_row, self._law_slots, reply, seq, sysid, compid, signed)
+                        self.debug_row, self._law_slots, reply, seq, sysid, compid, key, sig)
         self._last, self._stepped = None, True
         self._t_s = float(self._decoded[0])
         return int(n)
@@ -226,63 +228,56 @@ class PlantLinkEndpoint:
         self.frame_us = frame_us
         self.signing = signing  # plant-link signing: only frames signed with its key count
         self.stats = PlantLinkStats()
+        self.stepped = False
+        """Whether the last :meth:`on_datagram` stepped the vehicle (a new frame)."""
         self._last_stamp = -1
         self._session = -1
         self._reply = b""
         self._seq = 0
-        self._counts = np.zeros(_codec.N_COUNTS, np.int64)
+        self._counts = np.zeros(_endpoint.N_COUNTS, np.int64)  # since the start
         self._values = np.full(_endpoint.N_VALUES, math.nan)
         self._out = np.zeros(_codec.DATAGRAM_BYTES, np.uint8)
+        self._key, self._sig, self._streams = (
+            (signing.key, signing.sig, signing.streams) if signing is not None
+            else (_codec.NO_KEY, _codec.NO_SIG, _codec.NO_STREAMS))
 
     def on_datagram(self, data: bytes) -> bytes | None:
-        counts, values = self._counts, self._values
-        counts.fill(0)
-        verdict = _decode_sensors_into(data, self.sysid, counts, values) \
-            if self.signing is None else self._decode_signed(data)
-        counters = self.stats.counters
-        wire._add_counts(counters, counts.tolist())
+        self.stepped = False
+        verdict, stamp, session, dropped = _decode_sensors_into(
+            data, self.sysid, self._key, self._streams, self._counts, self._values)
+        st = self.stats
+        if dropped:
+            for name, v in zip(_COUNT_FIELDS, self._counts.tolist(), strict=True):
+                setattr(st.counters, name, v)
+        else:
+            st.counters.frames_ok = int(self._counts[0])
         if verdict != _SENSOR_OK:
-            if verdict == _SENSOR_OUT_OF_RANGE:
-                counters.out_of_range += 1
             return None
-        stamp, session = int(values[0]), int(values[10])
         if session != self._session and self._last_stamp >= 0:
-            self.stats.resets += 1  # the plant announced a new simulation
+            st.resets += 1  # the plant announced a new simulation
             self.vehicle.reset()
             self._last_stamp = -1
         self._session = session
         if stamp == self._last_stamp:
-            self.stats.duplicates += 1
+            st.duplicates += 1
             return self._reply
         if stamp < self._last_stamp:
             if self._last_stamp - stamp <= STALE_WINDOW_FRAMES * self.frame_us:
-                self.stats.stale += 1  # a late (reordered) copy of an answered frame
+                st.stale += 1  # a late (reordered) copy of an answered frame
                 return None
-            self.stats.resets += 1  # time went far backwards: a new simulation
+            st.resets += 1  # time went far backwards: a new simulation
             self.vehicle.reset()
         elif self._last_stamp >= 0 and stamp != self._last_stamp + self.frame_us:
-            self.stats.gaps += 1
+            st.gaps += 1
         self._last_stamp = stamp
         out = self._out
-        n = self.vehicle.step_wire(values, out, self._seq, self.sysid, self.compid,
-                                   self.signing is not None)
-        self._reply = out[:n].tobytes() if self.signing is None else \
-            self.signing.sign(out[:n].tobytes(), self.signing.next_tail())
+        n = self.vehicle.step_wire(self._values, out, self._seq, self.sysid, self.compid,
+                                   self._key, self._sig)
+        self._reply = out[:n].tobytes()
         self._seq = (self._seq + 1) & 0xFF
-        self.stats.steps += 1
+        st.steps += 1
+        self.stepped = True
         return self._reply
-
-    def _decode_signed(self, data: bytes) -> int:
-        """Signing on: the datagram's wire values into ``_values`` (the signatures checked
-        in ``wire``); its verdict."""
-        counters = self.stats.counters
-        before = counters.out_of_range
-        w = wire.decode_sensor_datagram(data, counters, self.sysid, self.signing)
-        if w is None:
-            return _SENSOR_OUT_OF_RANGE if counters.out_of_range != before else _SENSOR_NONE
-        counters.out_of_range = before  # counted once, by on_datagram
-        self._values[:] = w
-        return _SENSOR_OK
 
     @property
     def last_stamp_us(self) -> int:
