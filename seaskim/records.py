@@ -43,13 +43,16 @@ class FlushingFile:
         except OSError as e:
             raise RecordWriteError(path, e) from None
         self._buf: list[bytes] = []
+        self._waiting = 0  # chunks in the buffer (a block of rows counts its rows)
         self._flush_every_s = flush_every_s
         self._min_chunks = min_chunks
         self._last_flush = time.monotonic()
 
-    def write(self, chunk: bytes) -> None:
+    def write(self, chunk: bytes, chunks: int = 1) -> None:
+        """Buffer ``chunk`` (``chunks``: how many of them it holds, for ``min_chunks``)."""
         self._buf.append(chunk)
-        if len(self._buf) >= self._min_chunks and \
+        self._waiting += chunks
+        if self._waiting >= self._min_chunks and \
                 time.monotonic() - self._last_flush >= self._flush_every_s:
             self.flush()
 
@@ -58,6 +61,7 @@ class FlushingFile:
             if self._buf:
                 data = b"".join(self._buf)
                 self._buf.clear()
+                self._waiting = 0
                 self._f.write(data)
             self._f.flush()
         except OSError as e:
@@ -92,9 +96,21 @@ class RecordWriter:
             raise RecordWriteError(header, e) from None
         self._file = FlushingFile(Path(f"{stem}.f64"), flush_every_s)
         self._row = struct.Struct(f"<{len(self.columns)}d")
+        self._block = np.zeros((0, len(self.columns)))
 
     def append(self, row: Sequence[float]) -> None:
         self._file.write(self._row.pack(*row))
+
+    def row_block(self, n_rows: int) -> NDArray[np.float64]:
+        """A block of ``n_rows`` rows that a compiled writer fills (sitl_plant/_frame.py);
+        :meth:`write_block` then writes its first rows as they are (no Python per row)."""
+        self._block = np.zeros((n_rows, len(self.columns)))
+        return self._block
+
+    def write_block(self, n_rows: int) -> None:
+        """Append the first ``n_rows`` rows of :meth:`row_block`'s block (flushed as
+        :meth:`append`'s rows: whole rows, at least every ``flush_every_s`` once enough wait)."""
+        self._file.write(self._block[:n_rows].astype("<f8", copy=False).tobytes(), n_rows)
 
     def flush(self) -> None:
         self._file.flush()

@@ -40,7 +40,22 @@ class TlogWriter:
 
     def write_datagram(self, datagram: bytes, t_us: int | None = None) -> None:
         """Log every frame of a datagram with one timestamp (now, unless given)."""
+        self.write_frames(datagram, -1, t_us)
+
+    def write_frames(self, datagram: bytes, split: int, t_us: int | None = None) -> None:
+        """:meth:`write_datagram` for a datagram whose frames the caller knows: two whole
+        frames, the first ending at ``split`` (an encoder's own output), or ``split`` < 0:
+        cut by the frames' lengths (one chunk for a one-frame datagram, the lockstep reply)."""
         ts = _TS.pack(t_us if t_us is not None else time.time_ns() // 1000)
+        if split > 0:
+            self._file.write(b"".join((ts, datagram[:split], ts, datagram[split:])), 2)
+            self.messages += 2
+            return
+        if len(datagram) >= 12 and datagram[0] == 0xFD and len(datagram) == (
+                12 + datagram[1] + (13 if datagram[2] & 1 else 0)):
+            self._file.write(ts + datagram)
+            self.messages += 1
+            return
         for fr in split_frames(datagram):
             self._file.write(ts + fr)
             self.messages += 1

@@ -242,6 +242,12 @@ class Plant:
         return CoreArrays(self._P, self._st, self._waves, self._airy,
                           self._fixed_buf[:self._fixed_rows], self._rng_sensors, self._rng_ins)
 
+    @property
+    def core(self) -> _core.PlantCore:
+        """The compiled functions' struct on this plant's arrays and Generators (a compiled
+        frame that advances past the fixed wave's table needs ``ensure_frames`` first)."""
+        return self._core
+
     def reset(self) -> None:
         """Back to frame 0: trimmed level flight at the initial height."""
         self.ensure_frames(1)
@@ -294,6 +300,11 @@ class Plant:
     def measure(self) -> Measurement:
         """Sensor readings at the current frame (the radar sees the footprint's surface)."""
         _core.core_measure(self._core)
+        return Measurement._make(self._out_m.tolist())
+
+    @property
+    def measurement(self) -> Measurement:
+        """The last :meth:`measure` (or compiled measure) again, without drawing."""
         return Measurement._make(self._out_m.tolist())
 
     def truth(self) -> Truth:

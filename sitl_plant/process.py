@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TextIO
 
+import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from seaskim.linkfaults import LinkFaults
@@ -20,13 +21,21 @@ from seaskim.outcomes import ExitCode, Outcome
 from seaskim.procutil import EXIT_OUTPUT, STOP, write_text_atomic
 from seaskim.records import RecordWriteError, RecordWriter
 from seaskim.tlog import TlogWriter
-from seaskim.wire import LinkSigning, frame_period_us, warm_up
+from seaskim.wire import LinkSigning, actuator_wire, encode_actuators, frame_period_us, warm_up
+from sitl_plant import _frame
 from sitl_plant.lockstep import PlantLockstep
 from sitl_plant.plant import Plant, PlantConfig
 
-TRUTH_COLUMNS = ("time_usec", "t_s", "h_m", "h_cal_m", "eta_m", "eta_dot_m_s", "d_m_s2",
-                 "thrust_n", "elevator_rad", "theta_rad", "q_rad_s", "v_m_s", "alpha_rad",
-                 "gamma_rad", "x_m", "eta_radar_m", "load_factor", "envelope_mask")
+TRUTH_COLUMNS = _frame.TRUTH_COLUMNS  # the compiled frame writes the rows (sitl_plant/_frame.py)
+ROW_BLOCK = 256
+"""Truth rows the compiled frame fills before they are written out (as many as the record
+file's flush waits for)."""
+ROWS_EVERY_S = 0.5
+"""Wall time after which a part-filled block of truth rows is written out anyway (the record
+file's own flush interval: a killed plant loses no more rows than before)."""
+_NO_ROWS = np.zeros((0, _frame.N_TRUTH))
+_FIXED_AHEAD = 4096
+"""Frames of the fixed-point wave precomputed ahead of the frame in flight."""
 PLANT_COMPID = mavlink.MAV_COMP_ID_USER1
 """Component id of the simulator on the plant link (the autopilot is component 1)."""
 
@@ -107,67 +116,101 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     n_frames = int(round(opts.duration_s * config.sensor_rate_hz))
     outcome, code = "completed", EXIT_OK
     frame_wall_s = (1.0 / config.sensor_rate_hz / opts.speed) if opts.speed else 0.0
-    t_wall0 = time.perf_counter()
+    clock = time.perf_counter  # one monotonic clock for pacing, timeouts and exchange times
+    t_wall0 = clock()
     print(f"sitl-plant: plant link {sock.getsockname()[0]}:{sock.getsockname()[1]} -> "
           f"{opts.autopilot_addr[0]}:{opts.autopilot_addr[1]}, "
           + (f"paced x{opts.speed:g}" if opts.speed else "lockstep"), file=log, flush=True)
-    last_reply_wall = time.monotonic()
+    last_reply_wall = clock()
 
-    # Written after the next frame's sensors are sent, while the autopilot computes (off the
-    # lockstep's critical path): the last frame's truth row and the replies it received
-    # (each with its receive time); the loop's end writes what is left.
-    pending_truth: tuple[float, ...] | None = None
+    # One compiled call per frame (sitl_plant/_frame.py): reply bytes -> truth row in
+    # ``rows`` and the next frame's sensor datagram in ``link.out``. The tlog entries of a
+    # frame's replies (each with its receive time) are written after the next frame's
+    # sensors are sent, while the autopilot computes (off the lockstep's critical path).
+    core, ls, buf = plant.core, link.state, link.out
+    key, sig, streams = link.key, link.sig, link.streams
+    ls[_frame.L_LAST] = n_frames
+    rows = truth.row_block(ROW_BLOCK) if truth is not None else _NO_ROWS
+    signed = link.signing is not None
     pending_replies: list[tuple[bytes, int]] = []
 
+    def write_rows() -> None:  # the truth block's filled rows
+        if truth is not None and ls[_frame.L_ROW]:
+            truth.write_block(int(ls[_frame.L_ROW]))
+        ls[_frame.L_ROW] = 0
+
     def write_pending() -> None:
-        nonlocal pending_truth
-        if truth is not None and pending_truth is not None:
-            truth.append(pending_truth)
-        pending_truth = None
         if tlog is not None:
             for d, t_us in pending_replies:
                 tlog.write_datagram(d, t_us)
         pending_replies.clear()
 
-    def send(d: bytes, new_frame: bool = False) -> None:
-        for x in faults.process(d):
+    faults_on = faults.active
+    in_faults_on = in_faults.active
+    sock_send = sock.send
+
+    def send(d: bytes) -> None:
+        for x in faults.process(d) if faults_on else (d,):
             try:
-                sock.send(x)
+                sock_send(x)
             except ConnectionRefusedError:
                 pass  # nobody on the autopilot's port (yet, or any more): link-loss rules
-        if new_frame:
-            write_pending()  # the last frame's, before this datagram in the tlog
-        if tlog is not None:
-            tlog.write_datagram(d)
+
+    def datagram_out() -> bytes:  # the frame in flight's datagram (signed: Python meanwhile)
+        if signed:
+            return link.offer(int(ls[_frame.L_FRAME]), plant.measurement)
+        return buf[:ls[_frame.L_LEN]].tobytes()
+
+    def step(d: bytes) -> int:  # one reply datagram through the compiled frame
+        if not signed:
+            return _frame.frame_step(core, d, ls, key, sig, streams, rows, buf)
+        got = link.accept(d)
+        if got is None:
+            return _frame.FRAME_STALE
+        plant.set_actuators(*got)
+        return _frame.frame_finish(core, ls, key, sig, rows, buf)
 
     k = 0
+    fixed_ready = 0  # frames of the fixed-point wave precomputed (Plant.ensure_frames)
     current_timeout = -1.0
     spin = opts.spin and not opts.speed  # busy-wait for replies only in lockstep
     if spin:
         sock.setblocking(False)
     write_error: RecordWriteError | None = None
+    exchange_s = 0.0
+    retransmits = late_frames = 0
+    limit = opts.startup_timeout_s  # the link timeout once the first reply is in
+    rows_due = t_wall0 + ROWS_EVERY_S
     try:
-        for k in range(n_frames + 1):
+        plant.ensure_frames(2 + _FIXED_AHEAD)
+        fixed_ready = _FIXED_AHEAD
+        _frame.frame_first(core, ls, 0, key, sig, buf)
+        datagram = datagram_out()
+        while True:
             if stop:
                 raise _Stopped(stop.signame)
-            m = plant.measure()
-            datagram = link.offer(k, m)
-            t_send = time.perf_counter()
-            send(datagram, new_frame=True)
+            t_send = clock()
+            send(datagram)
+            if t_send >= rows_due:  # a part-filled block too, as often as the file flushes
+                write_rows()
+                rows_due = t_send + ROWS_EVERY_S
+            if tlog is not None:  # the last frame's replies, then this datagram
+                if pending_replies:
+                    write_pending()
+                tlog.write_frames(datagram, int(ls[_frame.L_SPLIT]) if not signed else -1)
             deadline = t_wall0 + (k + 1) * frame_wall_s if opts.speed else None
-            reply = None
-            sent_at = time.monotonic()
-            while reply is None:
+            status = _frame.FRAME_STALE
+            sent_at = t_send
+            while status < 0:
                 if stop:
                     raise _Stopped(stop.signame)
-                now = time.monotonic()
+                now = clock()
                 if deadline is not None:
-                    wait = min(deadline - time.perf_counter(), opts.retransmit_s * 5)
+                    wait = min(deadline - now, opts.retransmit_s * 5)
                     if wait <= 0.0:
                         break
                 else:
                     wait = opts.retransmit_s
-                limit = opts.link_timeout_s if link.stats.frames else opts.startup_timeout_s
                 if now - last_reply_wall > limit:
                     raise _LinkLost(now - last_reply_wall)
                 wait = max(wait, 1e-4)
@@ -179,51 +222,55 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
                 try:
                     data = _recv_spin(sock, wait) if spin else _recv(sock)
                 except TimeoutError:
-                    if deadline is None or time.monotonic() - sent_at >= opts.retransmit_s:
-                        link.stats.retransmits += 1
-                        send(link.datagram)
-                        sent_at = time.monotonic()
+                    if deadline is None or clock() - sent_at >= opts.retransmit_s:
+                        retransmits += 1
+                        send(datagram)
+                        if tlog is not None:
+                            tlog.write_frames(datagram, -1)
+                        sent_at = clock()
                     continue
-                for d in in_faults.process(data):
+                t_reply = clock()
+                for d in in_faults.process(data) if in_faults_on else (data,):
                     if tlog is not None:
                         pending_replies.append((d, time.time_ns() // 1000))
-                    got = link.accept(d)
-                    if got is not None:
-                        reply = got
-                        last_reply_wall = time.monotonic()
-            if reply is None:
-                link.stats.late_frames += 1
-            else:
-                link.stats.exchange_s_total += time.perf_counter() - t_send
-                plant.set_actuators(*reply)
-            if truth is not None:
-                tr, st = plant.truth(), plant.state
-                pending_truth = (k * frame_us, tr.t_s, tr.h_m, tr.h_cal_m, tr.eta_m,
-                                 tr.eta_dot_m_s, tr.d_m_s2, tr.thrust_n, tr.elevator_rad,
-                                 st.theta_rad, st.q_rad_s, st.v_m_s, st.theta_rad - st.gamma_rad,
-                                 st.gamma_rad, st.x_m, tr.eta_radar_m, tr.load_factor,
-                                 tr.envelope_mask)
-            if plant.impacted:
+                    if status >= 0:  # stepped already: a copy behind it is only counted
+                        link.accept(d)
+                        continue
+                    status = step(d)
+                    if status >= 0:
+                        last_reply_wall = t_reply
+                        exchange_s += t_reply - t_send
+                        limit = opts.link_timeout_s
+            if status < 0:  # paced: no reply by the deadline, the actuators held
+                late_frames += 1
+                status = _frame.frame_finish(core, ls, key, sig, rows, buf)
+            if status & _frame.ROWS_FULL:
+                write_rows()
+                status -= _frame.ROWS_FULL
+            if status == _frame.FRAME_NEXT:
+                k += 1
+                datagram = datagram_out()
+                if k >= fixed_ready:
+                    plant.ensure_frames(k + 2 + _FIXED_AHEAD)
+                    fixed_ready = k + _FIXED_AHEAD
+                if opts.speed:
+                    pause = t_wall0 + k * frame_wall_s - clock()
+                    if pause > 0:
+                        time.sleep(pause)
+                continue
+            if status == _frame.FRAME_IMPACT:
                 outcome, code = "impact", EXIT_IMPACT
                 print(f"sitl-plant: IMPACT with the sea surface at t = {plant.t_s:.2f} s",
                       file=log, flush=True)
-                break
-            if plant.diverged:
+            elif status == _frame.FRAME_DIVERGED:
                 outcome, code = "diverged", EXIT_DIVERGED
                 print(f"sitl-plant: state diverged at t = {plant.t_s:.2f} s", file=log,
                       flush=True)
-                break
-            if plant.stalled:
+            elif status == _frame.FRAME_STALLED:
                 outcome, code = Outcome.ENVELOPE, ExitCode.ENVELOPE
                 print(f"sitl-plant: STALL: left the flight envelope at t = {plant.t_s:.2f} s",
                       file=log, flush=True)
-                break
-            if k < n_frames:
-                plant.advance()
-                if opts.speed:
-                    pause = t_wall0 + (k + 1) * frame_wall_s - time.perf_counter()
-                    if pause > 0:
-                        time.sleep(pause)
+            break
     except _LinkLost as e:
         outcome, code = "link_lost", EXIT_LINK_LOST
         print(f"sitl-plant: LINK LOST: no reply from the autopilot for {e.args[0]:.2f} s "
@@ -234,13 +281,17 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     except RecordWriteError as e:
         outcome, code, write_error = Outcome.OUTPUT_ERROR, EXIT_OUTPUT, e
     finally:
-        wall = time.perf_counter() - t_wall0
+        wall = clock() - t_wall0
         sock.close()
-        try:
-            write_pending()
-        except RecordWriteError as e:
-            if write_error is None:
-                outcome, code, write_error = Outcome.OUTPUT_ERROR, EXIT_OUTPUT, e
+        stats = link.stats
+        stats.retransmits, stats.late_frames = retransmits, late_frames
+        stats.exchange_s_total = exchange_s
+        for flush in (write_rows, write_pending):
+            try:
+                flush()
+            except RecordWriteError as e:
+                if write_error is None:
+                    outcome, code, write_error = Outcome.OUTPUT_ERROR, EXIT_OUTPUT, e
         for w in (truth, tlog):
             if w is not None:
                 try:
@@ -289,6 +340,16 @@ def warm_up_frame(config: PlantConfig) -> float:
     twin.truth()
     twin.advance()
     warm_up()
+    # the compiled frame (sitl_plant/_frame.py) and the link's wrappers over it
+    link = PlantLockstep(frame_period_us(config.sensor_rate_hz), 1, PLANT_COMPID, 1)
+    rows, c = np.zeros((2, _frame.N_TRUTH)), twin.core
+    _frame.frame_first(c, link.state, 0, link.key, link.sig, link.out)
+    reply = encode_actuators(actuator_wire(0, twin.trim.thrust_n, twin.trim.elevator_rad), 0,
+                             1, 1)
+    _frame.frame_step(c, reply, link.state, link.key, link.sig, link.streams, rows, link.out)
+    _frame.frame_finish(c, link.state, link.key, link.sig, rows, link.out)
+    link.offer(link.stamp_us // link.frame_us, twin.measurement)
+    link.accept(reply)
     return time.perf_counter() - t0
 
 
