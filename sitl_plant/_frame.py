@@ -225,6 +225,8 @@ def frame_finish(core: PlantCore, ls: NDArray[np.int64], key: NDArray[np.uint8],
     full = 0
     if rows.shape[0] > 0:
         i = ls[L_ROW]
+        if i >= rows.shape[0]:  # the caller did not write the full block out
+            raise IndexError("truth-row block full (write it out, then ls[L_ROW] = 0)")
         truth_row(core, ls, rows[i])
         ls[L_ROW] = i + 1
         if i + 1 == rows.shape[0]:
