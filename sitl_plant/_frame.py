@@ -147,12 +147,18 @@ def encode_frame(ls: NDArray[np.int64], m: NDArray[np.float64], key: NDArray[np.
     v = sensor_values(m[M_RADAR_H], m[M_RADAR_HDOT], m[M_X], m[M_H_CAL], m[M_V], m[M_GAMMA],
                       m[M_THETA], m[M_Q])
     stamp = ls[L_STAMP]
-    a, b = _codec.sensor_datagram(out, stamp & 0xFFFFFFFF, stamp >> 32, v[0], v[1], v[2], v[3],
+    _, b = _codec.sensor_datagram(out, stamp & 0xFFFFFFFF, stamp >> 32, v[0], v[1], v[2], v[3],
                                   v[4], v[5], v[6], v[7], v[8], ls[L_SESSION], _LOCAL_FRD,
                                   _LIDAR, ls[L_SEQ], ls[L_SYSID], ls[L_COMPID], False)
     ls[L_SEQ] = (ls[L_SEQ] + 2) & 0xFF
-    ls[L_LEN], ls[L_SPLIT] = b, a
+    ls[L_LEN], ls[L_SPLIT] = b, frame_end(out, 0)
     return b
+
+
+@njit(cache=True)
+def frame_end(buf: NDArray[np.uint8], start: int) -> int:
+    """The end of the MAVLink 2 frame at ``start`` (by its length byte and signed flag)."""
+    return start + 12 + int(buf[start + 1]) + (13 if buf[start + 2] & 1 else 0)
 
 
 @njit(cache=True)
