@@ -161,9 +161,12 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
             return link.offer(int(ls[_frame.L_FRAME]), plant.measurement)
         return buf[:ls[_frame.L_LEN]].tobytes()
 
+    frame_step = _frame.fast_entry(_frame.frame_step, core, b"", ls, key, sig, streams, rows,
+                                   buf)
+
     def step(d: bytes) -> int:  # one reply datagram through the compiled frame
         if not signed:
-            return _frame.frame_step(core, d, ls, key, sig, streams, rows, buf)
+            return frame_step(core, d, ls, key, sig, streams, rows, buf)
         got = link.accept(d)
         if got is None:
             return _frame.FRAME_STALE

@@ -81,12 +81,15 @@ def test_compiled_frame_gives_the_python_paths_bytes_and_rows(name: str) -> None
     got_rows: list[np.ndarray] = []
     got_datagrams = []
     _frame.frame_first(plant.core, ls, 0, link.key, link.sig, out)
+    # the process loop's way: the compiled entry without numba's type dispatch
+    step = _frame.fast_entry(_frame.frame_step, plant.core, b"", ls, link.key, link.sig,
+                             link.streams, block, out)
     for k in range(n):
         got_datagrams.append(out[:ls[_frame.L_LEN]].tobytes())
         split = int(ls[_frame.L_SPLIT])
         assert wire.iter_frames(got_datagrams[-1][:split], wire.LinkCounters(), 1)[0][0] == 331
-        status = _frame.frame_step(plant.core, _reply(k, plant), ls, link.key, link.sig,
-                                   link.streams, block, out)
+        status = step(plant.core, _reply(k, plant), ls, link.key, link.sig, link.streams,
+                      block, out)
         if status & _frame.ROWS_FULL:
             got_rows.append(block.copy())
             ls[_frame.L_ROW] = 0
