@@ -59,6 +59,10 @@ class PlantLockstep:
         """The stamp of the frame in flight (-1 before the first offer)."""
         return int(self.state[_frame.L_STAMP])
 
+    @stamp_us.setter
+    def stamp_us(self, value: int) -> None:
+        self.state[_frame.L_STAMP] = value
+
     @property
     def stats(self) -> PlantLinkStats:
         """The link's statistics (the counts the compiled functions keep, brought up to date
