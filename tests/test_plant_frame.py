@@ -5,6 +5,11 @@ the block and end flags; the block writers of the records and the tlog."""
 from __future__ import annotations
 
 import math
+import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -200,3 +205,38 @@ def test_tlog_write_frames_is_write_datagram(tmp_path: Path) -> None:
     a.close()
     b.close()
     assert (tmp_path / "a.tlog").read_bytes() == (tmp_path / "b.tlog").read_bytes()
+
+
+def test_kill9_of_a_paced_plant_keeps_its_flushed_truth_rows(tmp_path: Path) -> None:
+    """A paced plant (x1, 100 rows a second) killed -9 after 4 s of flight: the rows of the
+    first seconds are on disk, whole, in frame order (the block is written out every 0.5 s;
+    the record file flushes once 256 rows wait, as with a row per call)."""
+    env = {**os.environ, "RERUN_ANALYTICS": "0"}
+    env.pop("SEASKIM_PLANT_KEY", None)
+    ap = subprocess.Popen([sys.executable, "-m", "autopilot", "--out", str(tmp_path / "ap"),
+                           "--gcs-bind", "127.0.0.1:0", "--gcs-target", "127.0.0.1:9"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert ap.stdout is not None
+        line = ap.stdout.readline()
+        assert line.startswith("READY"), line
+        port = dict(f.split("=", 1) for f in line.split()[1:])["plant_link"].rsplit(":", 1)[1]
+        plant = subprocess.Popen(
+            [sys.executable, "-m", "sitl_plant", "--autopilot", f"127.0.0.1:{port}", "--out",
+             str(tmp_path), "--duration", "60", "--speed", "1"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        assert plant.stderr is not None
+        for _ in range(100):  # the flight starts after the imports and the warm-up
+            if "paced" in plant.stderr.readline():
+                break
+        time.sleep(4.0)
+        plant.send_signal(signal.SIGKILL)
+        plant.wait(timeout=10)
+    finally:
+        ap.send_signal(signal.SIGTERM)
+        ap.communicate(timeout=20)
+    rows = read_records(tmp_path / "plant_truth")
+    n = len(rows["t_s"])
+    assert 256 <= n <= 400, n
+    assert np.array_equal(rows["t_s"], np.arange(n) * 0.01)
+    assert np.array_equal(rows["time_usec"], np.arange(n) * 10_000.0)
