@@ -2,14 +2,19 @@
 
 The plant offers frame k's sensor datagram and accepts only the actuator reply stamped with
 frame k's time; replies for other stamps (duplicates, late retransmits, strays) are counted
-and ignored, so no frame is stepped twice.
+and ignored, so no frame is stepped twice. The encoding, decoding and that rule are the
+compiled functions of sitl_plant/_frame.py (which the process loop calls in one call per
+frame); these methods wrap them on the same link state :attr:`PlantLockstep.state`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from seaskim import wire
+import numpy as np
+
+from seaskim import _codec, wire
+from sitl_plant import _frame
 from sitl_plant.plant import Measurement
 
 
@@ -23,6 +28,10 @@ class PlantLinkStats:
     counters: wire.LinkCounters = field(default_factory=wire.LinkCounters)
 
 
+_COUNTS = wire._COUNTER_FIELDS  # the order of _codec's C_* slots (as in ls[L_COUNTS:])
+assert len(_COUNTS) == _codec.N_COUNTS
+
+
 class PlantLockstep:
     """Builds sensor datagrams and matches actuator replies to the frame in flight."""
 
@@ -33,29 +42,48 @@ class PlantLockstep:
         self.session = session
         self.sysid, self.compid = sysid, compid
         self.autopilot_sysid = autopilot_sysid
-        self.stats = PlantLinkStats()
-        self._seq = 0
-        self.stamp_us = -1
+        self.state = _frame.new_link_state(frame_us, session, sysid, compid, autopilot_sysid)
+        """The compiled functions' link state (sitl_plant/_frame.py, ``L_*``)."""
+        self.key, self.sig, self.streams = (
+            (signing.key, signing.sig, signing.streams) if signing is not None
+            else (_codec.NO_KEY, _codec.NO_SIG, _codec.NO_STREAMS))
+        """The signing arrays the compiled codec takes (``wire.LinkSigning``'s)."""
+        self.out = np.zeros(_codec.DATAGRAM_BYTES, np.uint8)
+        """The compiled encoder's datagram buffer."""
+        self._stats = PlantLinkStats()
         self.datagram = b""
+
+    @property
+    def stamp_us(self) -> int:
+        """The stamp of the frame in flight (-1 before the first offer)."""
+        return int(self.state[_frame.L_STAMP])
+
+    @stamp_us.setter
+    def stamp_us(self, value: int) -> None:
+        self.state[_frame.L_STAMP] = value
+
+    @property
+    def stats(self) -> PlantLinkStats:
+        """The link's statistics (the counts the compiled functions keep, brought up to date
+        on each read; the process loop's own fields are kept here)."""
+        ls, s = self.state, self._stats
+        s.frames, s.stale_replies = int(ls[_frame.L_FRAMES]), int(ls[_frame.L_STALE])
+        c = s.counters
+        for i, name in enumerate(_COUNTS):
+            setattr(c, name, int(ls[_frame.L_COUNTS + i]))
+        c.out_of_range = int(ls[_frame.L_OUT_OF_RANGE])
+        return s
 
     def offer(self, frame: int, m: Measurement) -> bytes:
         """The sensor datagram for ``frame`` (kept for retransmission)."""
-        self.stamp_us = frame * self.frame_us
-        w = wire.sensor_wire(self.stamp_us, m.radar_h_m, m.radar_hdot_m_s, m.x_m, m.h_cal_m,
-                             m.v_m_s, m.gamma_rad, m.theta_rad, m.q_rad_s)
-        self.datagram = wire.encode_sensors(w._replace(session=self.session), self._seq,
-                                            self.sysid, self.compid, self.signing)
-        self._seq = (self._seq + 2) & 0xFF
+        _frame.set_frame(self.state, frame)
+        n = _frame.encode_frame(self.state, np.asarray(m, np.float64), self.key, self.sig,
+                                self.out)
+        self.datagram = self.out[:n].tobytes()
         return self.datagram
 
     def accept(self, data: bytes) -> tuple[float, float] | None:
         """(thrust_n, elevator_rad) if ``data`` answers the frame in flight, else None."""
-        reply = wire.decode_actuator_datagram(data, self.stats.counters, self.autopilot_sysid,
-                                              self.signing)
-        if reply is None:
-            return None
-        if reply.time_usec != self.stamp_us:
-            self.stats.stale_replies += 1
-            return None
-        self.stats.frames += 1
-        return wire.decode_actuators(reply)
+        ok, thrust_n, elevator_rad = _frame.decode_reply(data, self.state, self.key,
+                                                         self.streams)
+        return (thrust_n, elevator_rad) if ok else None
