@@ -76,11 +76,15 @@ def with_rerun(run: Callable[[argparse.Namespace], int]) -> Callable[[argparse.N
 
         def setup() -> None:
             try:
-                lower_priority()  # first, so that even the imports only use idle CPU time
+                # the imports (rerun, ~1 s of CPU) at normal priority, while the processes
+                # start: niced, a flight shorter than them would wait for them after its end,
+                # and under other load a niced thread gets almost no CPU (a short flight
+                # then waited minutes, seen in the test suite)
                 from gcs_tools.review.scene import View3D
                 from gcs_tools.review.simfiles import spec_from_sim_args
                 from gcs_tools.review.simlive import SimRerun
 
+                lower_priority()  # the logging threads started below inherit it
                 live = SimRerun(out, spec_from_sim_args(args), sink.kind, sink.url,
                                 sink.web_port, sink.grpc_port, View3D(
                                     vertical_exaggeration=args.rerun_vertical_exaggeration))
