@@ -18,6 +18,7 @@ import tempfile
 from pathlib import Path
 
 GROUPS = {
+    "compiled frame": ("_frame.py", "_endpoint.py"),
     "codec": ("wire.py", "_codec.py", "tlog.py", "struct"),
     "physics": ("airframe.py", "plant.py:", "altimeter.py"),
     "waves": ("waves.py", "numpy"),

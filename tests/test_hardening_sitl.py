@@ -479,12 +479,16 @@ def test_peer_table_is_capped(autopilot: Autopilot, tmp_path: Path) -> None:
 def test_flood_during_lockstep_changes_nothing(clean_flight: Path, tmp_path: Path) -> None:
     """A lockstep flight while 1000 source ports send heartbeats and junk commands to the GCS
     port (2000 a second, the rate of the issue's report): plant truth bit-identical."""
+    # the flood's ports bound first: an unbound socket takes a port at its first send,
+    # which could be the one the autopilot is about to bind (seen: EADDRINUSE, exit 6)
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(1000)]
+    for s in socks:
+        s.bind(("127.0.0.1", 0))
     gcs_port = free_udp_port()
     proc = subprocess.Popen(
         [PY, "-m", "gcs_tools", "sim", "--quiet", "--rerun", "none", "--out", str(tmp_path),
          "--duration", "30", "--seed", "4", "--gcs-port", str(gcs_port)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
-    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(1000)]
     gmav = M.MAVLink(None, srcSystem=255, srcComponent=190)
     msgs = [M.MAVLink_heartbeat_message(M.MAV_TYPE_GCS, 8, 0, 0, 4, 3).pack(gmav),
             M.MAVLink_command_long_message(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, math.nan, 0, 0,

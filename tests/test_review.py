@@ -8,6 +8,7 @@ XDG_CONFIG_HOME whose rerun/analytics.json says analytics_enabled = false.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -100,20 +101,22 @@ def ns(t_s: np.ndarray) -> np.ndarray:
 
 
 def assert_series_equal(rrd: Path, series: dict[str, np.ndarray]) -> None:
-    """h, h_d, d_hat, thrust, elevator (deg) of the file equal ``series`` exactly."""
+    """h, h_d, d_hat, thrust, elevator (deg) of the file equal ``series`` exactly (NaN where
+    both have it: an autopilot value of a frame its record did not reach, after a kill)."""
+    eq = functools.partial(np.array_equal, equal_nan=True)
     t, v = read_scalars(rrd, "/height/tracking_m")
     assert np.array_equal(t, ns(series["t_s"]))
-    assert np.array_equal(v[:, column("height/tracking_m", "h_m")], series["h_m"])
-    assert np.array_equal(v[:, column("height/tracking_m", "h_d_m")], series["h_d_m"])
-    assert np.array_equal(v[:, column("height/tracking_m", "h_d_m + 3 %")],
+    assert eq(v[:, column("height/tracking_m", "h_m")], series["h_m"])
+    assert eq(v[:, column("height/tracking_m", "h_d_m")], series["h_d_m"])
+    assert eq(v[:, column("height/tracking_m", "h_d_m + 3 %")],
                           series["h_d_m"] * 1.03)
     _, d = read_scalars(rrd, "/disturbance/d_m_s2")
-    assert np.array_equal(d[:, 1], series["d_hat_m_s2"])
-    assert np.array_equal(d[:, 0], series["d_m_s2"])
+    assert eq(d[:, 1], series["d_hat_m_s2"])
+    assert eq(d[:, 0], series["d_m_s2"])
     _, thrust = read_scalars(rrd, "/controls/thrust_n")
-    assert np.array_equal(thrust[:, 0], series["thrust_n"])
+    assert eq(thrust[:, 0], series["thrust_n"])
     _, elev = read_scalars(rrd, "/controls/elevator_deg")
-    assert np.array_equal(elev[:, 0], np.degrees(series["elevator_rad"]))
+    assert eq(elev[:, 0], np.degrees(series["elevator_rad"]))
     t_lim, lim = read_scalars(rrd, "/controls/thrust_limits_n")
     assert t_lim[0] == 0 and t_lim[-1] == t[-1] and np.all(lim == [800.0, 0.0])
     _, lim = read_scalars(rrd, "/controls/elevator_limits_deg")
