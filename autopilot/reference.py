@@ -98,7 +98,7 @@ class HeightReference:
     def __init__(self, initial_h_m: float) -> None:
         if not math.isfinite(initial_h_m):
             raise ValueError(f"initial_h_m must be finite, got {initial_h_m!r}")
-        self._initial = initial_h_m
+        self._initial = float(initial_h_m)
         self._set_segments([])
 
     @property

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +23,7 @@ from autopilot.mission import MissionRunner
 from autopilot.params import ParamSet
 from autopilot.reference import HeightReference, PaperScenario
 from seaskim import _codec, wire
+from seaskim._jit import fast_entry
 from seaskim.modes import MODES
 from seaskim.wire import DecodedSensors
 
@@ -68,8 +70,6 @@ def debug_extras(fields: tuple[str, ...], d: Debug) -> tuple[float, ...]:
     return head + tuple(row)
 
 
-_step_reply = _endpoint.step_reply
-_decode_sensors_into = _endpoint.decode_sensors_into
 _SENSOR_OK = _codec.SENSOR_OK
 _COUNT_FIELDS = (*wire._COUNTER_FIELDS, "out_of_range")  # _endpoint.decode_sensors_into's
 assert len(_COUNT_FIELDS) == _endpoint.N_COUNTS
@@ -96,7 +96,10 @@ class Vehicle:
         self.mode = "AUTO"
         self._last: tuple[DecodedSensors, Command, Debug] | None = None
         self._stepped = False  # a step ran since the start or the last reset
-        self._t_s = 0.0
+        self._wire_version = -1  # step_wire's prepared state (_prepare_wire)
+        self._wire_table: NDArray[np.float64] | None = None
+        self._wire_arrays: tuple[NDArray[np.float64], ...] = ()
+        self._wire_entry: Any = None
         self._decoded = np.zeros(_endpoint.N_DECODED)  # step_wire's sensors (SI)
         self.debug_row = np.full(len(DEBUG_COLUMNS), math.nan)
         """The last :meth:`step_wire`'s record row (DEBUG_COLUMNS)."""
@@ -108,7 +111,9 @@ class Vehicle:
     @property
     def t_s(self) -> float:
         """Simulation time of the last sensor frame (0 before the first)."""
-        return self._t_s
+        if self._last is not None:
+            return self._last[0].t_s
+        return float(self._decoded[0]) if self._stepped else 0.0
 
     @property
     def last(self) -> tuple[DecodedSensors, Command, Debug] | None:
@@ -123,7 +128,6 @@ class Vehicle:
     def last(self, value: tuple[DecodedSensors, Command, Debug] | None) -> None:
         self._last = value
         self._stepped = value is not None
-        self._t_s = value[0].t_s if value is not None else 0.0
 
     def reset(self) -> None:
         self.controller.reset()
@@ -153,21 +157,35 @@ class Vehicle:
         fills :attr:`debug_row`."""
         if self.mission is not None and self.mode == "AUTO":
             s = DecodedSensors(*wire.decoded_values(int(values[0]), *values[1:10].tolist()))
-            self._t_s = s.t_s
             for item in self.mission.update(s.t_s, s.x_m, s.v_m_s, self.reference,
                                             self.params["ALT_RATE_MAX"]):
                 self.events.append((s.t_s, f"mission item {item} reached"))
-        g, st, out = self.controller.core_arrays()
+        table, h0 = self.reference.table()
+        if self.params.version != self._wire_version or table is not self._wire_table:
+            self._prepare_wire(values, reply, key, sig)
+        g, st, out = self._wire_arrays
+        n = self._wire_entry(values, self.frame_dt_s, g, st, out, table, h0, self._decoded,
+                             self.debug_row, self._law_slots, reply, seq, sysid, compid, key,
+                             sig)
+        self._last, self._stepped = None, True
+        return int(n)
+
+    def _prepare_wire(self, values: NDArray[np.float64], reply: NDArray[np.uint8],
+                      key: NDArray[np.uint8], sig: NDArray[np.int64]) -> None:
+        """After a parameter change or a new reference: the controller's arrays (configured
+        for the parameters), the law's record columns, and the compiled step's entry
+        (``seaskim._jit.fast_entry``: every argument is one of these arrays, or of their
+        kinds)."""
+        self._wire_arrays = g, st, out = self.controller.core_arrays()
         fields = self.controller.debug_fields
         if fields != self._slots_key:
             self._law_slots = np.array([LAW_FIELDS.index(f) for f in fields], np.int64)
             self._slots_key = fields
         table, h0 = self.reference.table()
-        n = _step_reply(values, self.frame_dt_s, g, st, out, table, h0, self._decoded,
-                        self.debug_row, self._law_slots, reply, seq, sysid, compid, key, sig)
-        self._last, self._stepped = None, True
-        self._t_s = float(self._decoded[0])
-        return int(n)
+        self._wire_entry = fast_entry(_endpoint.step_reply, values, self.frame_dt_s, g, st, out,
+                                      table, float(h0), self._decoded, self.debug_row,
+                                      self._law_slots, reply, 0, 0, 0, key, sig)
+        self._wire_version, self._wire_table = self.params.version, table
 
     def command_height(self, h_m: float) -> float:
         """Fly to height ``h_m`` above the surface along a smooth quintic (switches to GUIDED).
@@ -240,10 +258,14 @@ class PlantLinkEndpoint:
         self._key, self._sig, self._streams = (
             (signing.key, signing.sig, signing.streams) if signing is not None
             else (_codec.NO_KEY, _codec.NO_SIG, _codec.NO_STREAMS))
+        self._decode = fast_entry(_endpoint.decode_sensors_into, b"", sysid, self._key,
+                                  self._streams, self._counts, self._values)
 
     def on_datagram(self, data: bytes) -> bytes | None:
         self.stepped = False
-        verdict, stamp, session, dropped = _decode_sensors_into(
+        if type(data) is not bytes:  # the compiled entry takes bytes only
+            data = bytes(data)
+        verdict, stamp, session, dropped = self._decode(
             data, self.sysid, self._key, self._streams, self._counts, self._values)
         st = self.stats
         if dropped:

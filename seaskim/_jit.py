@@ -57,3 +57,15 @@ def cache_depends_on(source_file: str, *dependencies: str) -> None:
     classes[:0] = [wrap(b) for b in bases]
 
 
+
+
+def fast_entry(dispatcher: Any, *args: object) -> Any:
+    """``dispatcher``'s compiled entry for these arguments' types (compiled or loaded from
+    the cache if need be): a call then skips numba's per-call type dispatch, which costs
+    ~0.1 us an array argument and ~1 us for a structref (a lockstep frame's calls have 8-17
+    arguments). Only for arguments of exactly these types (the caller's own arrays, always
+    the same kinds): the entry converts what it is given to the compiled types unchecked."""
+    sig = tuple(dispatcher.typeof_pyval(a) for a in args)
+    if sig not in dispatcher.overloads:
+        dispatcher.compile(sig)
+    return dispatcher.overloads[sig].entry_point

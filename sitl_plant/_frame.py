@@ -42,8 +42,6 @@ sets ``ls[L_ROW] = 0``).
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
@@ -118,17 +116,6 @@ ROWS_FULL = 8
 
 _LOCAL_FRD = mavlink.MAV_FRAME_LOCAL_FRD
 _LIDAR = mavlink.MAV_ESTIMATOR_TYPE_LIDAR
-
-
-def fast_entry(dispatcher: Any, *args: object) -> Any:
-    """``dispatcher``'s compiled entry for these arguments' types (compiled or loaded from
-    the cache if need be): a call then skips numba's per-call type dispatch, which costs
-    ~1 us for a structref argument (the ``PlantCore``) against ~0.1 us for an array.
-    Only for arguments of exactly these types (the loop's own arrays and bytes)."""
-    sig = tuple(dispatcher.typeof_pyval(a) for a in args)
-    if sig not in dispatcher.overloads:
-        dispatcher.compile(sig)
-    return dispatcher.overloads[sig].entry_point
 
 
 def new_link_state(frame_us: int, session: int, sysid: int, compid: int,

@@ -16,6 +16,7 @@ from typing import TextIO
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from seaskim._jit import fast_entry
 from seaskim.linkfaults import LinkFaults
 from seaskim.outcomes import ExitCode, Outcome
 from seaskim.procutil import EXIT_OUTPUT, STOP, write_text_atomic
@@ -158,7 +159,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     def datagram_out() -> bytes:  # the frame in flight's datagram
         return buf[:ls[_frame.L_LEN]].tobytes()
 
-    frame_step = _frame.fast_entry(_frame.frame_step, core, b"", ls, key, sig, streams, rows,
+    frame_step = fast_entry(_frame.frame_step, core, b"", ls, key, sig, streams, rows,
                                    buf)
 
 

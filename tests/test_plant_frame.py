@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from seaskim import wire
+from seaskim._jit import fast_entry
 from seaskim.records import RecordWriter, read_records
 from seaskim.tlog import TlogWriter
 from sitl_plant import _core, _frame
@@ -87,7 +88,7 @@ def test_compiled_frame_gives_the_python_paths_bytes_and_rows(name: str) -> None
     got_datagrams = []
     _frame.frame_first(plant.core, ls, 0, link.key, link.sig, out)
     # the process loop's way: the compiled entry without numba's type dispatch
-    step = _frame.fast_entry(_frame.frame_step, plant.core, b"", ls, link.key, link.sig,
+    step = fast_entry(_frame.frame_step, plant.core, b"", ls, link.key, link.sig,
                              link.streams, block, out)
     for k in range(n):
         got_datagrams.append(out[:ls[_frame.L_LEN]].tobytes())
