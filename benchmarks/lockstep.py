@@ -85,6 +85,7 @@ def sim(duration_s: float, physics_rate_hz: float, flags: Sequence[str] = ()
         summary = json.loads((Path(d) / "summary.json").read_text())
         plant = json.loads((Path(d) / "plant_summary.json").read_text())
     return {"rtf": summary["rtf"], "exchange_us": plant["exchange_us_mean"],
+            "exchange_us_quantiles": plant.get("exchange_us_quantiles"),
             "wall_s": summary["wall_time_s"], "retransmits": summary["retransmits"],
             "outcome": summary.get("outcome")}
 
@@ -112,6 +113,7 @@ def main() -> None:
     result = {"udp_floor_us": statistics.mean([floor, floor_after]),
               "udp_floor_spin_us": spin_floor,
               "exchange_us": r100["exchange_us"], "rtf_100hz": r100["rtf"],
+              "exchange_us_quantiles": r100["exchange_us_quantiles"],
               "rtf_1khz_physics": r1k["rtf"], "exchange_over_floor": 0.0,
               "sim_wall_s_100hz": r100["wall_s"], "sim_wall_s_1khz": r1k["wall_s"],
               "retransmits_100hz": r100["retransmits"], "duration_s": args.duration,
@@ -124,6 +126,9 @@ def main() -> None:
     print(f"| exchange_us (plant send -> reply) | {result['exchange_us']:.1f} | "
           f"<= {4 * result['udp_floor_us']:.1f} |")
     print(f"| exchange / floor | {result['exchange_over_floor']:.2f} | <= 4 |")
+    q = result["exchange_us_quantiles"] or {}
+    print(f"| exchange_us p50 / p90 / p99 | {q.get('p50')} / {q.get('p90')} / {q.get('p99')} |"
+          " |")
     print(f"| udp_floor_spin_us (both busy-wait, as the SITL) | {spin_floor:.1f} | |")
     print(f"| exchange / spin floor | {result['exchange_over_spin_floor']:.2f} | <= 3 |")
     print(f"| rtf_100hz | {result['rtf_100hz']:.0f} | >= 250 |")

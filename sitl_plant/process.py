@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TextIO
 
 import numpy as np
+from numpy.typing import NDArray
 from pymavlink.dialects.v20 import common as mavlink
 
 from seaskim._jit import fast_entry
@@ -171,6 +172,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
         sock.setblocking(False)
     write_error: RecordWriteError | None = None
     exchange_s = 0.0
+    exchange_hist = np.zeros(EXCHANGE_HIST_US + 1, np.int64)  # whole us; the last: longer
     retransmits = late_frames = 0
     limit = opts.startup_timeout_s  # the link timeout once the first reply is in
     rows_due = t_wall0 + ROWS_EVERY_S
@@ -233,6 +235,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
                     if status >= 0:
                         last_reply_wall = t_reply
                         exchange_s += t_reply - t_send
+                        exchange_hist[min(int((t_reply - t_send) * 1e6), EXCHANGE_HIST_US)] += 1
                         limit = opts.link_timeout_s
             if status < 0:  # paced: no reply by the deadline, the actuators held
                 late_frames += 1
@@ -298,6 +301,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
         "retransmits": link.stats.retransmits, "stale_replies": link.stats.stale_replies,
         "late_frames": link.stats.late_frames,
         "exchange_us_mean": 1e6 * link.stats.exchange_s_total / max(link.stats.frames, 1),
+        "exchange_us_quantiles": exchange_quantiles(exchange_hist),
         "dropped_datagrams": link.stats.counters.dropped, "foreign_source": foreign,
         "link_counters": asdict(link.stats.counters),
         "injected": {"out": asdict(faults.counters), "in": asdict(in_faults.counters)},
@@ -316,6 +320,20 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
           f"({summary['rtf']:.0f}x), {k + 1} frames, {link.stats.retransmits} retransmits, "
           f"{link.stats.counters.dropped} dropped datagrams", file=log, flush=True)
     return code
+
+
+EXCHANGE_HIST_US = 10_000
+"""The exchange times' histogram: whole microseconds up to this (longer ones in one bin)."""
+
+
+def exchange_quantiles(hist: NDArray[np.int64]) -> dict[str, float | None]:
+    """Median, 90th and 99th percentile (us, to the whole microsecond below) of the exchange
+    times counted in ``hist`` (bin i: [i, i + 1) us; the last bin: that or longer)."""
+    n = int(hist.sum())
+    if n == 0:
+        return {"p50": None, "p90": None, "p99": None}
+    cum = np.cumsum(hist)
+    return {f"p{q}": float(np.searchsorted(cum, q / 100 * n)) for q in (50, 90, 99)}
 
 
 COMPILE_NOTE_S = 2.0
