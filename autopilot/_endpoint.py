@@ -1,16 +1,22 @@
 """The autopilot's side of one lockstep frame, compiled: bytes in, reply bytes out.
 
-Two calls per sensor datagram (``PlantLinkEndpoint.on_datagram`` makes them; the lockstep
-rules between them, session, duplicate, stale, stay in Python because a new session resets
-the Python-side vehicle):
+One call per sensor datagram, :func:`on_frame` (``PlantLinkEndpoint.on_datagram`` makes it):
 
 - :func:`decode_sensors_into`: the datagram's 11 wire values into an array (the plant-link
-  codec's scanner and field reader, ``seaskim._codec``), every drop counted.
+  codec's scanner and field reader, ``seaskim._codec``, signatures checked), every drop
+  counted;
+- :func:`lockstep_rule`: the lockstep rules, their only copy: a new stamp is stepped once,
+  the same stamp again is a duplicate (the cached reply), a slightly older one a late copy
+  (dropped), a new session or a stamp far in the past a new simulation (the vehicle resets);
 - :func:`step_reply`: the wire values decoded to SI (``seaskim.wire.decoded_values``), the
   reference (``autopilot.reference.reference_at``), one control step
   (``autopilot.laws._core.control_step``), the controls rounded as the wire carries them
-  (``seaskim.wire.actuator_values``), the HIL_ACTUATOR_CONTROLS reply framed
-  (``seaskim._codec.actuator_datagram``) and the step's debug record row filled.
+  (``seaskim.wire.actuator_values``), the HIL_ACTUATOR_CONTROLS reply framed (and signed:
+  ``seaskim._codec.actuator_datagram``) and the step's debug record row filled.
+
+:func:`on_frame` steps only when nothing in Python has to come first; otherwise it returns
+the rule's verdict and the caller resets the vehicle (a new simulation) or runs the
+mission's update, then calls :func:`step_reply` itself.
 
 Nothing here is a second copy: each step of the way is the one compiled function the
 in-process runner and the Python wrappers call too. Why compiled: in Python the same chain
@@ -44,6 +50,18 @@ N_DECODED = 9
 C_OUT_OF_RANGE = _codec.N_COUNTS
 """The count after the codec's C_* ones in :func:`decode_sensors_into`: values out of range."""
 N_COUNTS = _codec.N_COUNTS + 1
+# the endpoint's state (int64), E_*
+E_LAST, E_SESSION, E_FRAME_US, E_STALE_US, E_SEQ, E_LEN = range(6)
+"""Last stamp stepped (us, -1: none), session, frame period (us), the late-copy window (us),
+the reply's sequence number and the length of the reply in the buffer."""
+E_STEPS, E_DUPLICATES, E_RESETS, E_STALE, E_GAPS = range(6, 11)
+N_EP = 11
+
+ACT_DROP, ACT_DUPLICATE, ACT_STALE, ACT_STEP, ACT_RESET, ACT_STEPPED = range(6)
+"""What :func:`on_frame` did or asks for: nothing to answer (dropped), answer the cached
+reply, a late copy (no answer), step (the caller's), reset then step (the caller's), stepped
+(the reply in the buffer)."""
+
 N_ROW_HEAD = 22
 """The debug row's columns before the law fields: time_usec .. elevator_unsat_rad, then
 radar_valid, height_mode, eta_est_m, eta_mean_m, hs_est_m (``vehicle.DEBUG_COLUMNS``)."""
@@ -66,6 +84,56 @@ def decode_sensors_into(data: bytes, accept_sysid: int, key: NDArray[np.uint8],
     if verdict != _codec.SENSOR_OK:
         return verdict, -1, -1, dropped
     return verdict, int(values[0]), int(values[10]), dropped
+
+
+@njit(cache=True)
+def lockstep_rule(ep: NDArray[np.int64], stamp: int, session: int) -> int:
+    """A decoded frame's ``stamp`` and ``session`` against the endpoint's state ``ep``
+    (E_*; see module doc): ACT_DUPLICATE, ACT_STALE, ACT_STEP or ACT_RESET, each counted."""
+    reset = False
+    if session != ep[E_SESSION] and ep[E_LAST] >= 0:
+        ep[E_RESETS] += 1  # the plant announced a new simulation
+        reset = True
+        ep[E_LAST] = -1
+    ep[E_SESSION] = session
+    if stamp == ep[E_LAST]:
+        ep[E_DUPLICATES] += 1
+        return ACT_DUPLICATE
+    if stamp < ep[E_LAST]:
+        if ep[E_LAST] - stamp <= ep[E_STALE_US]:
+            ep[E_STALE] += 1  # a late (reordered) copy of an answered frame
+            return ACT_STALE
+        ep[E_RESETS] += 1  # time went far backwards: a new simulation
+        reset = True
+    elif ep[E_LAST] >= 0 and stamp != ep[E_LAST] + ep[E_FRAME_US]:
+        ep[E_GAPS] += 1
+    ep[E_LAST] = stamp
+    return ACT_RESET if reset else ACT_STEP
+
+
+@njit(cache=True)
+def on_frame(data: bytes, sysid: int, compid: int, key: NDArray[np.uint8],
+             streams: NDArray[np.int64], sig: NDArray[np.int64], counts: NDArray[np.int64],
+             values: NDArray[np.float64], ep: NDArray[np.int64], fast: bool, dt_s: float,
+             g: NDArray[np.float64], st: NDArray[np.float64], out: NDArray[np.float64],
+             ref_table: NDArray[np.float64], ref_initial_h_m: float,
+             decoded: NDArray[np.float64], row: NDArray[np.float64],
+             law_slots: NDArray[np.int64], reply: NDArray[np.uint8]) -> tuple[int, int]:
+    """One sensor datagram (see module doc): (ACT_*, how many drops were counted). With
+    ``fast`` a frame to step is stepped here (ACT_STEPPED: ``ep[E_LEN]`` reply bytes in
+    ``reply``); without, or after a reset, the caller steps (:func:`step_reply`)."""
+    verdict, stamp, session, dropped = decode_sensors_into(data, sysid, key, streams, counts,
+                                                           values)
+    if verdict != _codec.SENSOR_OK:
+        return ACT_DROP, dropped
+    action = lockstep_rule(ep, stamp, session)
+    if action == ACT_STEP and fast:
+        ep[E_LEN] = step_reply(values, dt_s, g, st, out, ref_table, ref_initial_h_m, decoded,
+                               row, law_slots, reply, ep[E_SEQ], sysid, compid, key, sig)
+        ep[E_SEQ] = (ep[E_SEQ] + 1) & 0xFF
+        ep[E_STEPS] += 1
+        return ACT_STEPPED, dropped
+    return action, dropped
 
 
 @njit(cache=True)

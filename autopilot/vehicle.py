@@ -70,7 +70,8 @@ def debug_extras(fields: tuple[str, ...], d: Debug) -> tuple[float, ...]:
     return head + tuple(row)
 
 
-_SENSOR_OK = _codec.SENSOR_OK
+_STEPPED, _DUPLICATE, _STEP, _RESET = (_endpoint.ACT_STEPPED, _endpoint.ACT_DUPLICATE,
+                                       _endpoint.ACT_STEP, _endpoint.ACT_RESET)
 _COUNT_FIELDS = (*wire._COUNTER_FIELDS, "out_of_range")  # _endpoint.decode_sensors_into's
 assert len(_COUNT_FIELDS) == _endpoint.N_COUNTS
 assert _endpoint.N_ROW_HEAD + len(LAW_FIELDS) == len(DEBUG_COLUMNS)
@@ -96,10 +97,9 @@ class Vehicle:
         self.mode = "AUTO"
         self._last: tuple[DecodedSensors, Command, Debug] | None = None
         self._stepped = False  # a step ran since the start or the last reset
-        self._wire_version = -1  # step_wire's prepared state (_prepare_wire)
+        self._wire_version = -1  # wire_args' prepared state
         self._wire_table: NDArray[np.float64] | None = None
-        self._wire_arrays: tuple[NDArray[np.float64], ...] = ()
-        self._wire_entry: Any = None
+        self._wire_args: tuple[Any, ...] = ()
         self._decoded = np.zeros(_endpoint.N_DECODED)  # step_wire's sensors (SI)
         self.debug_row = np.full(len(DEBUG_COLUMNS), math.nan)
         """The last :meth:`step_wire`'s record row (DEBUG_COLUMNS)."""
@@ -152,40 +152,46 @@ class Vehicle:
                   sysid: int, compid: int, key: NDArray[np.uint8] = _codec.NO_KEY,
                   sig: NDArray[np.int64] = _codec.NO_SIG) -> int:
         """:meth:`step` on a frame's wire values (``_endpoint.decode_sensors_into``), in one
-        compiled call that also frames the HIL_ACTUATOR_CONTROLS reply into ``reply`` (its
-        length returned; signed when ``key`` is a key: ``wire.LinkSigning``'s arrays) and
-        fills :attr:`debug_row`."""
+        compiled call (``_endpoint.step_reply``) that also frames the HIL_ACTUATOR_CONTROLS
+        reply into ``reply`` (its length returned; signed when ``key`` is a key:
+        ``wire.LinkSigning``'s arrays) and fills :attr:`debug_row`."""
         if self.mission is not None and self.mode == "AUTO":
             s = DecodedSensors(*wire.decoded_values(int(values[0]), *values[1:10].tolist()))
             for item in self.mission.update(s.t_s, s.x_m, s.v_m_s, self.reference,
                                             self.params["ALT_RATE_MAX"]):
                 self.events.append((s.t_s, f"mission item {item} reached"))
-        table, h0 = self.reference.table()
-        if self.params.version != self._wire_version or table is not self._wire_table:
-            self._prepare_wire(values, reply, key, sig)
-        g, st, out = self._wire_arrays
-        n = self._wire_entry(values, self.frame_dt_s, g, st, out, table, h0, self._decoded,
-                             self.debug_row, self._law_slots, reply, seq, sysid, compid, key,
-                             sig)
-        self._last, self._stepped = None, True
+        g, st, out, table, h0, decoded, row, slots = self.wire_args()
+        n = _endpoint.step_reply(values, self.frame_dt_s, g, st, out, table, h0, decoded, row,
+                                 slots, reply, seq, sysid, compid, key, sig)
+        self.wire_stepped()
         return int(n)
 
-    def _prepare_wire(self, values: NDArray[np.float64], reply: NDArray[np.uint8],
-                      key: NDArray[np.uint8], sig: NDArray[np.int64]) -> None:
-        """After a parameter change or a new reference: the controller's arrays (configured
-        for the parameters), the law's record columns, and the compiled step's entry
-        (``seaskim._jit.fast_entry``: every argument is one of these arrays, or of their
-        kinds)."""
-        self._wire_arrays = g, st, out = self.controller.core_arrays()
-        fields = self.controller.debug_fields
-        if fields != self._slots_key:
-            self._law_slots = np.array([LAW_FIELDS.index(f) for f in fields], np.int64)
-            self._slots_key = fields
+    def wire_args(self) -> tuple[Any, ...]:
+        """The compiled step's arguments after the wire values and the frame period (see
+        ``_endpoint.step_reply``): the controller's arrays configured for the current
+        parameters, the reference's table and initial height, the step's sensor, record row
+        and law-column arrays. Prepared again only after a parameter change or a new
+        reference."""
         table, h0 = self.reference.table()
-        self._wire_entry = fast_entry(_endpoint.step_reply, values, self.frame_dt_s, g, st, out,
-                                      table, float(h0), self._decoded, self.debug_row,
-                                      self._law_slots, reply, 0, 0, 0, key, sig)
-        self._wire_version, self._wire_table = self.params.version, table
+        if self.params.version != self._wire_version or table is not self._wire_table:
+            g, st, out = self.controller.core_arrays()
+            fields = self.controller.debug_fields
+            if fields != self._slots_key:
+                self._law_slots = np.array([LAW_FIELDS.index(f) for f in fields], np.int64)
+                self._slots_key = fields
+            self._wire_args = (g, st, out, table, h0, self._decoded, self.debug_row,
+                               self._law_slots)
+            self._wire_version, self._wire_table = self.params.version, table
+        return self._wire_args
+
+    @property
+    def wire_fast(self) -> bool:
+        """Whether a frame's step needs no Python first (no mission update due)."""
+        return self.mission is None or self.mode != "AUTO"
+
+    def wire_stepped(self) -> None:
+        """A compiled step ran on this vehicle's arrays: :attr:`last` is built from them."""
+        self._last, self._stepped = None, True
 
     def command_height(self, h_m: float) -> float:
         """Fly to height ``h_m`` above the surface along a smooth quintic (switches to GUIDED).
@@ -237,7 +243,8 @@ class PlantLinkStats:
 
 
 class PlantLinkEndpoint:
-    """Autopilot side of the lockstep (see module doc)."""
+    """Autopilot side of the lockstep (see module doc): one compiled call a datagram
+    (``_endpoint.on_frame``: decode, the lockstep rules, the step and the reply's bytes)."""
 
     def __init__(self, vehicle: Vehicle, sysid: int, compid: int, frame_us: int,
                  signing: wire.LinkSigning | None = None) -> None:
@@ -245,62 +252,70 @@ class PlantLinkEndpoint:
         self.sysid, self.compid = sysid, compid
         self.frame_us = frame_us
         self.signing = signing  # plant-link signing: only frames signed with its key count
-        self.stats = PlantLinkStats()
+        self._stats = PlantLinkStats()
         self.stepped = False
         """Whether the last :meth:`on_datagram` stepped the vehicle (a new frame)."""
-        self._last_stamp = -1
-        self._session = -1
+        self._ep = np.zeros(_endpoint.N_EP, np.int64)
+        self._ep[_endpoint.E_LAST] = self._ep[_endpoint.E_SESSION] = -1
+        self._ep[_endpoint.E_FRAME_US] = frame_us
+        self._ep[_endpoint.E_STALE_US] = STALE_WINDOW_FRAMES * frame_us
         self._reply = b""
-        self._seq = 0
         self._counts = np.zeros(_endpoint.N_COUNTS, np.int64)  # since the start
         self._values = np.full(_endpoint.N_VALUES, math.nan)
         self._out = np.zeros(_codec.DATAGRAM_BYTES, np.uint8)
         self._key, self._sig, self._streams = (
             (signing.key, signing.sig, signing.streams) if signing is not None
             else (_codec.NO_KEY, _codec.NO_SIG, _codec.NO_STREAMS))
-        self._decode = fast_entry(_endpoint.decode_sensors_into, b"", sysid, self._key,
-                                  self._streams, self._counts, self._values)
+        self._frame = fast_entry(_endpoint.on_frame, b"", sysid, compid, self._key,
+                                 self._streams, self._sig, self._counts, self._values,
+                                 self._ep, True, vehicle.frame_dt_s, *vehicle.wire_args(),
+                                 self._out)
+
+    @property
+    def stats(self) -> PlantLinkStats:
+        """What the endpoint did so far (read off the compiled call's counts)."""
+        st, ep = self._stats, self._ep.tolist()
+        st.steps, st.duplicates, st.resets = (ep[_endpoint.E_STEPS], ep[_endpoint.E_DUPLICATES],
+                                              ep[_endpoint.E_RESETS])
+        st.stale, st.gaps = ep[_endpoint.E_STALE], ep[_endpoint.E_GAPS]
+        self._sync_counters()
+        return st
+
+    def _sync_counters(self) -> None:
+        for name, v in zip(_COUNT_FIELDS, self._counts.tolist(), strict=True):
+            setattr(self._stats.counters, name, v)
 
     def on_datagram(self, data: bytes) -> bytes | None:
         self.stepped = False
         if type(data) is not bytes:  # the compiled entry takes bytes only
             data = bytes(data)
-        verdict, stamp, session, dropped = self._decode(
-            data, self.sysid, self._key, self._streams, self._counts, self._values)
-        st = self.stats
-        if dropped:
-            for name, v in zip(_COUNT_FIELDS, self._counts.tolist(), strict=True):
-                setattr(st.counters, name, v)
-        else:
-            st.counters.frames_ok = int(self._counts[0])
-        if verdict != _SENSOR_OK:
-            return None
-        if session != self._session and self._last_stamp >= 0:
-            st.resets += 1  # the plant announced a new simulation
-            self.vehicle.reset()
-            self._last_stamp = -1
-        self._session = session
-        if stamp == self._last_stamp:
-            st.duplicates += 1
-            return self._reply
-        if stamp < self._last_stamp:
-            if self._last_stamp - stamp <= STALE_WINDOW_FRAMES * self.frame_us:
-                st.stale += 1  # a late (reordered) copy of an answered frame
-                return None
-            st.resets += 1  # time went far backwards: a new simulation
-            self.vehicle.reset()
-        elif self._last_stamp >= 0 and stamp != self._last_stamp + self.frame_us:
-            st.gaps += 1
-        self._last_stamp = stamp
+        v = self.vehicle
         out = self._out
-        n = self.vehicle.step_wire(self._values, out, self._seq, self.sysid, self.compid,
-                                   self._key, self._sig)
-        self._reply = out[:n].tobytes()
-        self._seq = (self._seq + 1) & 0xFF
-        st.steps += 1
+        action, dropped = self._frame(data, self.sysid, self.compid, self._key, self._streams,
+                                      self._sig, self._counts, self._values, self._ep,
+                                      v.wire_fast, v.frame_dt_s, *v.wire_args(), out)
+        if dropped:
+            self._sync_counters()
+        else:
+            self._stats.counters.frames_ok = int(self._counts[0])
+        if action == _STEPPED:
+            v.wire_stepped()
+        elif action == _DUPLICATE:
+            return self._reply
+        elif action == _STEP or action == _RESET:
+            if action == _RESET:
+                v.reset()
+            ep = self._ep
+            ep[_endpoint.E_LEN] = v.step_wire(self._values, out, int(ep[_endpoint.E_SEQ]),
+                                              self.sysid, self.compid, self._key, self._sig)
+            ep[_endpoint.E_SEQ] = (ep[_endpoint.E_SEQ] + 1) & 0xFF
+            ep[_endpoint.E_STEPS] += 1
+        else:
+            return None  # dropped, or a late copy
+        self._reply = out[:self._ep[_endpoint.E_LEN]].tobytes()
         self.stepped = True
         return self._reply
 
     @property
     def last_stamp_us(self) -> int:
-        return self._last_stamp
+        return int(self._ep[_endpoint.E_LAST])
