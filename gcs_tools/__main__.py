@@ -62,5 +62,21 @@ def _main(argv: list[str] | None) -> int:
         return ExitCode.INTERRUPTED
 
 
+def _exit(code: int) -> None:
+    """Exit with ``code``; past a rerun recording whose writer failed, without finalising
+    it (rerun would block on it for ever: gcs_tools.review.simlive.STUCK_RECORDINGS)."""
+    simlive = sys.modules.get("gcs_tools.review.simlive")
+    if simlive is not None and simlive.STUCK_RECORDINGS:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
+def run() -> None:
+    """The ``gcs`` command (console script and ``python -m gcs_tools``)."""
+    _exit(main())
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

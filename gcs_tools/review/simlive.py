@@ -29,6 +29,9 @@ from gcs_tools.review.scene import DEFAULT_VIEW, View3D, flight_waves
 from gcs_tools.review.server import start_server, stop_server
 from gcs_tools.review.simfiles import SimRecordTail, sim_outcome
 
+STUCK_RECORDINGS: list[object] = []
+"""Recordings whose writer failed (a full disk): never flushed or dropped again (see
+:meth:`SimRerun.finish`); ``gcs`` exits without finalising them."""
 FINAL_FLUSH_TIMEOUT_S = 20.0
 """The longest the last flush of a flight's recording may take before it is given up."""
 
@@ -186,6 +189,14 @@ class SimRerun:
             self.logger.rec.disconnect()
         except Exception as e:  # e.g. the disk filled under flight.rrd: reported, not raised
             self.error = self.error or e
+            # and rerun (0.41) then blocks in every later flush or drop of this recording
+            # (its exit hook, disconnect, the stream's __del__): seen on a 4 MiB tmpfs, gcs
+            # never exited. The recording is kept alive, its hook removed, and the process
+            # ends without finalising it (gcs_tools.__main__, STUCK_RECORDINGS).
+            import rerun
+
+            rerun.unregister_shutdown()
+            STUCK_RECORDINGS.append(self.logger.rec)
 
     def stop_server(self) -> None:
         if self.server is not None:
