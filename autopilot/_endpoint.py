@@ -21,8 +21,9 @@ mission's update, then calls :func:`step_reply` itself.
 Nothing here is a second copy: each step of the way is the one compiled function the
 in-process runner and the Python wrappers call too. Why compiled: in Python the same chain
 (a SensorWire and DecodedSensors tuple, the Command and Debug tuples, an ActuatorWire, the
-record tuple) cost ~29 us a frame on a 2-core machine, the largest part of the exchange
-(docs/benchmarks.md, "Issue 14: the lockstep").
+record tuple, the signatures in hashlib) cost 45 us a signed frame on a 2-core machine
+against 6.8 us now, most of the exchange (docs/benchmarks.md, "The lockstep, one compiled
+call per side").
 """
 
 from __future__ import annotations
