@@ -117,7 +117,7 @@ class RecordWriter:
     def write_block(self, n_rows: int) -> None:
         """Append the first ``n_rows`` rows of :meth:`row_block`'s block (flushed as
         :meth:`append`'s rows: whole rows, at least every ``flush_every_s`` once enough wait)."""
-        self._file.write(self._block[:n_rows].astype("<f8", copy=False).tobytes(), n_rows)
+        self.append_array(self._block[:n_rows])
 
     def flush(self) -> None:
         self._file.flush()

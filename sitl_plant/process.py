@@ -160,8 +160,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     def datagram_out() -> bytes:  # the frame in flight's datagram
         return buf[:ls[_frame.L_LEN]].tobytes()
 
-    frame_step = fast_entry(_frame.frame_step, core, b"", ls, key, sig, streams, rows,
-                                   buf)
+    frame_step = fast_entry(_frame.frame_step, core, b"", ls, key, sig, streams, rows, buf)
 
 
     k = 0
