@@ -23,15 +23,11 @@ RUN pip install . \
     && cd / && rm -rf /src
 
 RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin seaskim
-# numba's compile cache, filled at build time by a short flight of each kind (the in-process
-# runner, and the two processes of `gcs sim`), so no container compiles at start-up; owned by
-# the user so a specialisation the warm-up did not meet can still be added.
+# numba's compile cache, filled at build time (`gcs warm`: what the autopilot, the plant and
+# the in-process runner compile), so no container compiles at start-up; owned by the user so
+# a specialisation the warm-up did not meet can still be added.
 RUN mkdir -p "$NUMBA_CACHE_DIR" \
-    && gcs fly --duration 2 --json /tmp/warm.json >/dev/null \
-    && gcs fly --preset realistic --encounter head --controller ndoab-lift --duration 2 \
-         --json /tmp/warm.json >/dev/null \
-    && gcs sim --duration 2 --rerun none --out /tmp/warm --quiet >/dev/null \
-    && rm -rf /tmp/warm /tmp/warm.json \
+    && gcs warm \
     && chown -R seaskim "$NUMBA_CACHE_DIR"
 USER seaskim
 WORKDIR /home/seaskim

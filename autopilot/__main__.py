@@ -23,6 +23,7 @@ from autopilot.process import SPIN_DEFAULT_S, ProcessOptions, run
 from autopilot.reference import PaperScenario
 from autopilot.vehicle import Vehicle
 from seaskim.cli import apply_toml_defaults, parse_addr
+from seaskim.compile_progress import CompileSteps
 from seaskim.outcomes import ExitCode
 from seaskim.procutil import ParentGone, add_link_guard_options, link_guard
 from seaskim.signing import load_signing_key
@@ -134,7 +135,9 @@ def main(argv: list[str] | None = None) -> int:
     if not 1 <= args.sysid <= 255:
         print(f"autopilot: error: --sysid must be 1-255, got {args.sysid}", file=sys.stderr)
         return ExitCode.USAGE
-    vehicle = Vehicle(params, scenario, frame_us * 1e-6)
+    steps = CompileSteps("autopilot", 3)  # a cold start compiles for tens of seconds
+    with steps.step("the controller"):
+        vehicle = Vehicle(params, scenario, frame_us * 1e-6)
     targets = tuple(args.gcs_target) if args.gcs_target is not None else (("127.0.0.1", 14550),)
     opts = ProcessOptions(plant_bind=args.bind, sysid=args.sysid,
                           gcs_bind=None if args.no_gcs else args.gcs_bind,
@@ -143,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
                           plant_timeout_s=args.plant_timeout,
                           exit_on_link_loss=args.exit_on_link_loss, out_dir=args.out,
                           plant_signing_key=plant_key)
-    return run(vehicle, frame_us, opts)
+    return run(vehicle, frame_us, opts, steps=steps)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,10 @@ from typing import TextIO, cast
 from autopilot.gcs_link import GcsLink
 from autopilot.gcs_routes import Routed
 from autopilot.laws import LAWS
+from autopilot.params import ParamSet, for_paper
+from autopilot.reference import PaperScenario
 from autopilot.vehicle import DEBUG_COLUMNS, PlantLinkEndpoint, Vehicle
+from seaskim.compile_progress import CompileSteps
 from seaskim.outcomes import ExitCode
 from seaskim.procutil import EXIT_OUTPUT, STOP, write_text_atomic
 from seaskim.records import RecordWriteError, RecordWriter
@@ -90,17 +93,36 @@ class PeerTable:
         return self.fixed + [a for a in self.seen_at if a not in self.fixed]
 
 
-COMPILE_NOTE_S = 2.0
-"""A warm-up longer than this was the compiler at work: say so (the first run of an install)."""
+def _warm_link(vehicle: Vehicle, steps: CompileSteps) -> None:
+    """Compile (or load from numba's cache) the link's codec and the reference before READY:
+    the first frame of a fresh install must not wait for the compiler and time out."""
+    with steps.step("the link codec and the reference"):
+        warm_up()
+        vehicle.reference.at(0.0)
 
 
-def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | None = None) -> int:
+def compile_ahead(steps: CompileSteps) -> None:
+    """What the autopilot's start compiles, done on a throwaway vehicle (``gcs warm``: numba's
+    cache then holds it and a first start loads instead of compiling)."""
+    with steps.step("the controller"):
+        vehicle = Vehicle(ParamSet(for_paper("ndoab", 7)), PaperScenario(), 0.01)
+    with steps.step("the plant link's frame"):
+        for signing in (None, LinkSigning(bytes(32))):
+            PlantLinkEndpoint(vehicle, 1, 1, 10_000, signing)
+    _warm_link(vehicle, steps)
+
+
+def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | None = None,
+        steps: CompileSteps | None = None) -> int:
     """Serve the plant link until stopped (SIGTERM/SIGINT/SIGHUP), an output write failure or,
-    optionally, link loss (docs/architecture.md, "Failure behaviour")."""
+    optionally, link loss (docs/architecture.md, "Failure behaviour"). ``steps``: the
+    warm-up's progress reporter (``__main__`` has compiled the controller under it)."""
     log = sys.stderr if log is None else log  # at call time: stderr may have been replaced
+    steps = CompileSteps("autopilot", 2, log) if steps is None else steps
     stop = STOP.install()  # a signal only sets the flag; the step in progress completes
     signing = LinkSigning(opts.plant_signing_key) if opts.plant_signing_key else None
-    endpoint = PlantLinkEndpoint(vehicle, opts.sysid, 1, frame_us, signing)
+    with steps.step("the plant link's frame"):
+        endpoint = PlantLinkEndpoint(vehicle, opts.sysid, 1, frame_us, signing)
     plant_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
         plant_sock.bind(opts.plant_bind)
@@ -187,13 +209,8 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
         return EXIT_OUTPUT
     # compile (or load from numba's cache) the link's codec and the reference before READY:
     # the first frame of a fresh install must not wait for the compiler and time out
-    t_warm = time.perf_counter()
-    warm_up()
-    vehicle.reference.at(0.0)
-    compile_s = time.perf_counter() - t_warm
-    if compile_s > COMPILE_NOTE_S:
-        print(f"autopilot: compiled the link codec in {compile_s:.0f} s (once after an install "
-              "or an update: numba caches it)", file=log, flush=True)
+    _warm_link(vehicle, steps)
+    steps.finish()
     host, port = plant_sock.getsockname()
     gcs_addr = "none"
     if gcs_sock is not None:

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Create .venv (if missing) and install seaskim with its dev tools. Idempotent.
+# Create .venv (if missing), install seaskim with its dev tools, compile ahead. Idempotent.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
@@ -20,3 +20,6 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   test -x .venv/bin/mavproxy.py
   touch "$stamp"
 fi
+# Compile the flight code into numba's cache once, ahead of the first flight (in parallel
+# processes; about a second when nothing changed since the last time): `gcs warm --help`.
+.venv/bin/gcs warm

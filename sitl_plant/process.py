@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from pymavlink.dialects.v20 import common as mavlink
 
 from seaskim._jit import fast_entry
+from seaskim.compile_progress import CompileSteps
 from seaskim.linkfaults import LinkFaults
 from seaskim.outcomes import ExitCode, Outcome
 from seaskim.procutil import EXIT_OUTPUT, STOP, write_text_atomic
@@ -66,11 +67,12 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     write failure; returns an exit code (docs/architecture.md, "Failure behaviour")."""
     log = sys.stderr if log is None else log  # at call time: stderr may have been replaced
     stop = STOP.install()  # a signal only sets the flag; the frame in progress completes
-    plant = Plant(config)
-    compile_s = warm_up_frame(config)
-    if compile_s > COMPILE_NOTE_S:
-        print(f"sitl-plant: compiled the flight core in {compile_s:.0f} s (once after an "
-              "install or an update: numba caches it)", file=log, flush=True)
+    steps = CompileSteps("sitl-plant", 2, log)  # a cold start compiles for tens of seconds
+    with steps.step("the plant"):
+        plant = Plant(config)
+    with steps.step("the flight core"):
+        warm_up_frame(config)
+    steps.finish()
     frame_us = frame_period_us(config.sensor_rate_hz)
     # a fresh session id per process run tells the autopilot that a new simulation started
     link = PlantLockstep(frame_us, opts.sysid, PLANT_COMPID, opts.sysid,
@@ -333,10 +335,6 @@ def exchange_quantiles(hist: NDArray[np.int64]) -> dict[str, float | None]:
         return {"p50": None, "p90": None, "p99": None}
     cum = np.cumsum(hist)
     return {f"p{q}": float(np.searchsorted(cum, q / 100 * n)) for q in (50, 90, 99)}
-
-
-COMPILE_NOTE_S = 2.0
-"""A warm-up longer than this was the compiler at work: say so (the first run of an install)."""
 
 
 def warm_up_frame(config: PlantConfig) -> float:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 
-_COMMAND_MODULES = ("sim", "vehicle", "fly", "reproduce", "campaign", "review")
+_COMMAND_MODULES = ("sim", "vehicle", "fly", "reproduce", "campaign", "review", "warm")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -64,7 +64,10 @@ def merge_records(truth: Series, dbg: Series) -> Series:
         "theta_d_rad": take("theta_d_rad"), "q_rad_s": truth["q_rad_s"], "v_m_s": truth["v_m_s"],
         "alpha_rad": truth["alpha_rad"], "gamma_rad": truth["gamma_rad"],
         "e_h_m": take("e_h_m"), "e_2u_m_s": take("e_2u_m_s"),
-        "lyapunov": lyapunov(take("lyap_ctrl"), truth["d_m_s2"], d_hat), "x_m": truth["x_m"],
+        # the equation's one copy, run by numpy on arrays (compiled for them it would be a
+        # second specialisation to compile, for no gain: issue 19)
+        "lyapunov": lyapunov.py_func(take("lyap_ctrl"), truth["d_m_s2"], d_hat),
+        "x_m": truth["x_m"],
         "eta_radar_m": truth["eta_radar_m"], "load_factor": truth["load_factor"],
         "envelope_mask": truth["envelope_mask"],
     } | {name: take(name) for name in DEBUG_EXTRA_COLUMNS}

@@ -20,6 +20,7 @@ from typing import IO
 
 from gcs_tools.sitl.summary import AUTOPILOT_STOPPED, describe_exit, summarise
 from gcs_tools.terminal import StatusLine
+from seaskim.compile_progress import COMPILING
 from seaskim.outcomes import EXIT_OUTCOME, ExitCode
 from seaskim.procutil import EXIT_OUTPUT, PLANT_KEY_ENV, STOP
 from sitl_plant.process import TRUTH_COLUMNS
@@ -27,7 +28,9 @@ from sitl_plant.sensor_options import sensor_argv
 
 
 class _Child:
-    """A child process whose stderr is echoed with a prefix (and kept)."""
+    """A child process whose stderr and stdout are echoed with a prefix (and kept); a
+    'READY ...' line on stdout is kept apart (:meth:`read_ready`). Both pipes are always
+    read: a child writing to a pipe nobody reads would block once it is full."""
 
     def __init__(self, name: str, argv: list[str], quiet: bool,
                  echo: Callable[[str], None]) -> None:
@@ -36,21 +39,34 @@ class _Child:
         self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                      text=True, bufsize=1)
         self.lines: list[str] = []
+        self.life = Liveness(self.proc.pid)
+        self.ready_line: str | None = None
+        self._ready = threading.Event()
         self._quiet = quiet
         self.calm_stop = False
         """Set when gcs sim stops this child after a completed flight: its "stopped by
         SIGTERM" line is then not echoed (gcs sim says "flight done" itself)."""
-        assert self.proc.stderr is not None
+        assert self.proc.stderr is not None and self.proc.stdout is not None
         self._t = threading.Thread(target=self._pump, args=(self.proc.stderr,), daemon=True)
         self._t.start()
+        self._t_out = threading.Thread(target=self._pump, args=(self.proc.stdout, True),
+                                       daemon=True)
+        self._t_out.start()
 
-    def _pump(self, stream: IO[str]) -> None:
+    def _pump(self, stream: IO[str], stdout: bool = False) -> None:
         for line in stream:
+            if stdout and line.startswith("READY") and self.ready_line is None:
+                self.ready_line = line.strip()
+                self._ready.set()
+                continue
             self.lines.append(line.rstrip())
+            self.life.said(line)
             if self.calm_stop and line.startswith(f"{self.name}: stopped by SIG"):
                 continue
             if not self._quiet:
                 self._echo(f"[{self.name}] {line.rstrip()}")
+        if stdout:
+            self._ready.set()  # closed: it has ended (or closed its stdout) without READY
 
     def tail(self, n: int = 12) -> str:
         """The last ``n`` lines of its stderr, indented, for a report after a crash ("" if it
@@ -59,35 +75,30 @@ class _Child:
         lines = self.lines[-n:]
         return "".join(f"\n  [{self.name}] {line}" for line in lines)
 
-    def read_ready(self, timeout_s: float) -> str:
-        """The 'READY ...' line from stdout, or raise RuntimeError."""
-        assert self.proc.stdout is not None
-        result: list[str] = []
-
-        def reader() -> None:
-            assert self.proc.stdout is not None
-            for line in self.proc.stdout:
-                if line.startswith("READY"):
-                    result.append(line.strip())
-                    return
-
-        t = threading.Thread(target=reader, daemon=True)
-        t.start()
-        deadline = time.monotonic() + timeout_s
-        while t.is_alive() and time.monotonic() < deadline and self.proc.poll() is None:
+    def read_ready(self, silence_s: float) -> str:
+        """The 'READY ...' line from stdout, or raise RuntimeError if the child exits first or
+        shows no sign of life for ``silence_s`` (:class:`Liveness`): no fixed deadline, a
+        cold start compiles for as long as it needs (issue 19)."""
+        while not self._ready.wait(0.05):
             if STOP:
                 raise _Interrupted
-            t.join(0.05)
-        t.join(0.2)
-        if not result:
-            try:  # its stdout closed: it is ending (or it is stuck: None)
-                code: int | None = self.proc.wait(1.0)
-            except subprocess.TimeoutExpired:
-                code = None
-            why = (f"did not become ready within {timeout_s:.0f} s" if code is None
-                   else f"exited with code {code} before it was ready")
-            raise RuntimeError(f"{self.name} {why}: " + " | ".join(self.lines[-5:]))
-        return result[0]
+            self.check_alive(silence_s, "become ready")
+        if self.ready_line is None:
+            code = self.proc.wait()  # its stdout closed: it is ending
+            raise RuntimeError(f"{self.name} exited with code {code} before it was ready"
+                               + self.tail(5))
+        return self.ready_line
+
+    def check_alive(self, silence_s: float, waiting_to: str) -> None:
+        """Raise RuntimeError (with its stderr's tail) if it has shown no sign of life for
+        ``silence_s``; it is then stopped."""
+        quiet_s = self.life.silent_for_s()
+        if quiet_s > silence_s:
+            self.stop(timeout_s=2.0)
+            raise RuntimeError(
+                f"{self.name} did not {waiting_to}: no sign of life for {quiet_s:.0f} s (no "
+                "output, and no CPU time spent on a compile it announced); stopped it"
+                + self.tail(8))
 
     def stop(self, timeout_s: float = 5.0, calm: bool = False) -> int:
         if self.proc.poll() is None:
@@ -99,12 +110,53 @@ class _Child:
                 self.proc.kill()
                 self.proc.wait()
         self._t.join(1.0)
+        self._t_out.join(1.0)
         return int(self.proc.returncode)
+
+
+class Liveness:
+    """When a starting child last showed a sign of life: a line on stdout or stderr, or CPU
+    time spent while its last line announced a compile (numba holds no lock on the output
+    but a compile step can take long between two "still compiling" lines on a busy machine).
+    A child sleeping or blocked without a word is stuck; one that compiles is not, however
+    long it takes (``seaskim.compile_progress``)."""
+
+    def __init__(self, pid: int) -> None:
+        self._stat = Path(f"/proc/{pid}/stat")
+        self.last_s = time.monotonic()
+        self.compiling = False
+        self._cpu = self._cpu_ticks()
+
+    def said(self, line: str) -> None:
+        """A line from the child (any thread)."""
+        self.last_s = time.monotonic()
+        self.compiling = COMPILING in line and "compiled in" not in line
+
+    def _cpu_ticks(self) -> int | None:
+        try:  # fields 14 and 15 (utime, stime), after the parenthesised command name
+            fields = self._stat.read_text().rsplit(")", 1)[1].split()
+            return int(fields[11]) + int(fields[12])
+        except (OSError, IndexError, ValueError):
+            return None  # not Linux, or it has ended
+
+    def silent_for_s(self) -> float:
+        """Seconds since the last sign of life (sampling its CPU time now)."""
+        now = time.monotonic()
+        cpu = self._cpu_ticks()
+        if cpu is not None and self._cpu is not None and cpu > self._cpu and self.compiling:
+            self.last_s = now
+        self._cpu = cpu
+        return now - self.last_s
 
 
 class _Interrupted(Exception):
     """STOP was set (SIGINT, SIGTERM, SIGHUP): raised by run()'s own polls, between steps,
     never from inside a signal handler."""
+
+
+CHILD_SILENCE_S = 60.0
+"""How long a starting child may show no sign of life (:class:`Liveness`) before ``gcs sim``
+calls it stuck; a compile says "still compiling" every 10 s, however long it takes."""
 
 
 def _argv(module: str) -> list[str]:
@@ -156,7 +208,7 @@ def run(args: argparse.Namespace) -> int:
                                 args.duration, enabled=not args.quiet)
         ap = _Child("autopilot", ap_argv, args.quiet, progress.status.echo)
         children.append(ap)
-        ready = ap.read_ready(30.0)
+        ready = ap.read_ready(CHILD_SILENCE_S)
         fields = dict(f.split("=", 1) for f in ready.split()[1:])
         ap_addr = fields["plant_link"]
         progress.status.echo(f"gcs sim: vehicle GCS link on {fields.get('gcs_link')} (e.g. "
@@ -177,6 +229,8 @@ def run(args: argparse.Namespace) -> int:
         while plant.proc.poll() is None:
             if STOP:
                 raise _Interrupted
+            if not progress.started():  # until its first frame: compiling, or stuck?
+                plant.check_alive(CHILD_SILENCE_S, "start flying")
             if ap.proc.poll() is not None and ap_code is None:
                 ap_code = ap.proc.returncode  # report the loss now; the plant's link-loss
                 progress.close()              # rules then end the flight
@@ -236,7 +290,17 @@ class _SimProgress:
         self.path, self.row_bytes, self.duration_s = path, 8 * n_columns, duration_s
         self.rate_hz = rate_hz
         self.enabled = enabled
+        self._started = False
         self.status = StatusLine(tty_every_s=0.5, log_every_s=10.0)
+
+    def started(self) -> bool:
+        """Whether the plant's truth record has its first rows (its flight has begun)."""
+        if not self._started:
+            try:
+                self._started = self.path.stat().st_size >= self.row_bytes
+            except OSError:
+                pass
+        return self._started
 
     def show(self) -> None:
         if not self.enabled or not self.status.due():
