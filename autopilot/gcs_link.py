@@ -1,12 +1,14 @@
 """The autopilot as a MAVLink vehicle on the GCS link, without sockets (style rule 2).
 
 ``GcsLink.on_datagram(bytes, now, station)`` parses what a ground station sent and returns
-the reply datagrams, for that station only; ``GcsLink.routed_telemetry(now)`` returns the
-streams that are due with where each goes (:mod:`autopilot.gcs_routes`: broadcast, but a
-station's own SET_MESSAGE_INTERVAL, its parameter stream and its mission upload are its own;
-``telemetry(now)`` is the same frames without the routes). Time ``now`` is wall
-clock (monotonic seconds): heartbeats and link timeouts run in wall time even when the
-simulation runs faster. docs/protocol.md ("GCS link") lists every message.
+the reply datagrams, for that station only; ``GcsLink.on_datagram_routed`` is the same with
+the routes, adding what the other stations must see at once (the PARAM_VALUE of a
+PARAM_SET, which the parameter protocol broadcasts). ``GcsLink.routed_telemetry(now)``
+returns the streams that are due with where each goes (:mod:`autopilot.gcs_routes`:
+broadcast, but a station's own SET_MESSAGE_INTERVAL, its parameter stream and its mission
+upload are its own; ``telemetry(now)`` is the same frames without the routes). Time ``now``
+is wall clock (monotonic seconds): heartbeats and link timeouts run in wall time even when
+the simulation runs faster. docs/protocol.md ("GCS link") lists every message.
 """
 
 from __future__ import annotations
@@ -86,6 +88,7 @@ class GcsLink:
         self._mission_station: Station | None = None  # where mission retries go
         self._param_queues: dict[Station | None, list[int]] = {}
         self._broadcast: list[bytes] = []  # made outside a reply (statustext by the process)
+        self._others: dict[Station, list[bytes]] = {}  # for all but the key (it has them)
         self._events_sent = 0
         self._heartbeat_timeout_s = heartbeat_timeout_s
         self.last_gcs_heartbeat: float | None = None
@@ -131,7 +134,9 @@ class GcsLink:
     def on_datagram(self, data: bytes, now: float, station: Station | None = None
                     ) -> list[bytes]:
         """Handle one datagram from ``station``; returns the reply frames, for it alone
-        (None: a caller with one station, or that does not tell them apart)."""
+        (None: a caller with one station, or that does not tell them apart). Frames the
+        other stations must see too wait for :meth:`routed_telemetry` (or are returned at
+        once by :meth:`on_datagram_routed`)."""
         self._broadcast += self._take()  # not replies: they go to everyone
         self._station = station
         try:
@@ -144,6 +149,21 @@ class GcsLink:
             self._dispatch(msg, now)
         self._station = None
         return self._take()
+
+    def on_datagram_routed(self, data: bytes, now: float, station: Station) -> list[Routed]:
+        """:meth:`on_datagram` with where each frame goes: the replies to ``station``, then
+        what every other station must see at once, to all but ``station`` (which has it in
+        its replies): the PARAM_VALUE after a PARAM_SET (mavlink.io parameter protocol: "the
+        recipient should broadcast the current value", set or refused)."""
+        replies = self.on_datagram(data, now, station)
+        out = [Routed(tuple(replies), station)] if replies else []
+        return out + self._take_others()
+
+    def _take_others(self) -> list[Routed]:
+        out = [Routed(tuple(frames), None, frozenset({station}))
+               for station, frames in self._others.items()]
+        self._others = {}
+        return out
 
     def _dispatch(self, msg: Any, now: float) -> None:
         if msg.get_type() == "BAD_DATA":
@@ -195,6 +215,14 @@ class GcsLink:
 
     def _send(self, msg: Any) -> None:
         self.mav.send(msg)
+
+    def _send_to_all(self, send: Callable[[], None]) -> None:
+        """What ``send()`` sends goes in the reply and to every other station (with station
+        None, a caller that does not tell stations apart, the reply is all there is)."""
+        first = len(self._sink.out)
+        send()
+        if self._station is not None:
+            self._others.setdefault(self._station, []).extend(self._sink.out[first:])
 
     def _take(self) -> list[bytes]:
         out = self._sink.out
@@ -260,8 +288,9 @@ class GcsLink:
             if new != old:
                 self.statustext(f"param {name} {old:g} -> {new:g}")
         except ParamError as e:
-            self.statustext(f"param set refused: {e}", M.MAV_SEVERITY_WARNING)
-        self._send(self._param_value(index))  # the value now in force (unchanged if refused)
+            self.statustext(f"param set refused: {e}", M.MAV_SEVERITY_WARNING)  # to the setter
+        # the value now in force (unchanged if refused), to every station
+        self._send_to_all(lambda: self._send(self._param_value(index)))
 
     def _ack(self, msg: Any, result: int) -> None:
         self.counters.commands += 1
@@ -427,6 +456,7 @@ class GcsLink:
         if self._broadcast:
             out.append(Routed(tuple(self._broadcast)))
             self._broadcast = []
+        out += self._take_others()  # those of on_datagram not yet taken
         if self.gcs_connected and self.last_gcs_heartbeat is not None and \
                 now - self.last_gcs_heartbeat > self._heartbeat_timeout_s:
             self.gcs_connected = False

@@ -219,7 +219,8 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
             except (BlockingIOError, ConnectionRefusedError):
                 return
             peers.saw(addr, now)
-            gcs_send(gcs.on_datagram(data, now, addr), [addr])  # the one who asked
+            # the replies to the one who asked; a PARAM_SET's PARAM_VALUE to the others too
+            gcs_routed(gcs.on_datagram_routed(data, now, addr))
 
     def serve_plant(first: tuple[bytes, tuple[str, int]] | None = None) -> None:
         """``first`` (a datagram already received) and whatever else the plant socket holds,

@@ -1,7 +1,8 @@
 """Direct replies go to the ground station that asked; streams stay broadcast; one station's
-SET_MESSAGE_INTERVAL is its own (issue 13 item 6). Two ground stations on two UDP ports
-against a real `autopilot` process (127.0.0.1; every wait bounded in wall time), and the
-sans-I/O routes of GcsLink in memory."""
+SET_MESSAGE_INTERVAL is its own (issue 13 item 6); the PARAM_VALUE after a PARAM_SET goes to
+every station (issue 24 item 5). Two ground stations on two UDP ports against a real
+`autopilot` process (127.0.0.1; every wait bounded in wall time), and the sans-I/O routes of
+GcsLink in memory."""
 
 from __future__ import annotations
 
@@ -16,8 +17,8 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.gcs_link import GcsLink
-from autopilot.gcs_routes import StreamRates
-from autopilot.params import ParamSet
+from autopilot.gcs_routes import Routed, StreamRates
+from autopilot.params import BY_NAME, ParamSet
 from autopilot.reference import PaperScenario
 from autopilot.vehicle import Vehicle
 from tests.test_hardening_sitl import Autopilot
@@ -121,6 +122,96 @@ def test_set_message_interval_is_per_station(two_stations: tuple[Station, Statio
     assert 1 <= tb["SYS_STATUS"] <= 1.5 * dt + 1, (tb, dt)  # still the default 1 Hz
     assert tb["EXTENDED_SYS_STATE"] == 0 and ta["EXTENDED_SYS_STATE"] >= 2, (ta, tb)
     assert tb["HEARTBEAT"] >= 2, tb
+
+
+PARAM = BY_NAME["NDO_L0"]
+NEW_VALUE = (PARAM.default + PARAM.max) / 2  # accepted, and not the value in force
+TOO_BIG = PARAM.max * 10  # refused: the value in force is sent again
+
+
+def _param_values(msgs: list[Any]) -> list[tuple[str, float]]:
+    return [(str(m.param_id), m.param_value) for m in msgs if m.get_type() == "PARAM_VALUE"]
+
+
+def _param_set(value: float) -> Any:
+    return M.MAVLink_param_set_message(1, 1, PARAM.name.encode(), value,
+                                       M.MAV_PARAM_TYPE_REAL32)
+
+
+def test_param_set_is_broadcast_to_every_station(two_stations: tuple[Station, Station]
+                                                 ) -> None:
+    """Given two ground stations, when a sets a parameter (accepted, then a refused value),
+    then b sees each PARAM_VALUE a gets, with the value in force; a gets it once (it is left
+    out of the broadcast); the refusal's STATUSTEXT stays a's."""
+    a, b = two_stations
+    a.listen(0.2)
+    b.listen(0.01)  # both buffers drained
+    a.send(_param_set(NEW_VALUE))
+    got_a, got_b = a.listen(1.0), b.listen(0.2)
+    assert _param_values(got_a) == [(PARAM.name, NEW_VALUE)], _types(got_a)
+    assert _param_values(got_b) == [(PARAM.name, NEW_VALUE)], _types(got_b)
+    a.send(_param_set(TOO_BIG))
+    got_a, got_b = a.listen(1.0), b.listen(0.2)
+    assert _param_values(got_a) == [(PARAM.name, NEW_VALUE)], _types(got_a)
+    assert _param_values(got_b) == [(PARAM.name, NEW_VALUE)], _types(got_b)
+    assert any("refused" in _text(m) for m in got_a)
+    assert not any("refused" in _text(m) for m in got_b)
+    # a parameter read stays a reply: b gets nothing of it
+    a.send(M.MAVLink_param_request_read_message(1, 1, PARAM.name.encode(), -1))
+    got_a, got_b = a.listen(1.0), b.listen(0.2)
+    assert _param_values(got_a) == [(PARAM.name, NEW_VALUE)]
+    assert _param_values(got_b) == []
+
+
+def _decoded(routes: list[Routed]) -> dict[tuple[Any, frozenset[Any]], list[Any]]:
+    rx = M.MAVLink(None)
+    return {(r.to, r.exclude): [m for f in r.frames for m in rx.parse_buffer(f) or []]
+            for r in routes}
+
+
+def test_param_set_routes_in_memory() -> None:
+    """The sans-I/O side: on_datagram_routed gives the PARAM_VALUE of a PARAM_SET to the
+    setter and, the same frame, to every station but the setter; a refused value too (the
+    value in force), its STATUSTEXT to the setter alone; an unknown id has no PARAM_VALUE."""
+    v = Vehicle(ParamSet(), PaperScenario(), 0.01)
+    link = GcsLink(v)
+    gcs = M.MAVLink(None, srcSystem=255, srcComponent=190)
+    routes = link.on_datagram_routed(_param_set(NEW_VALUE).pack(gcs), 0.0, "a")
+    assert [(r.to, r.exclude) for r in routes] == [("a", frozenset()),
+                                                   (None, frozenset({"a"}))]
+    assert len(routes[1].frames) == 1 and routes[1].frames[0] in routes[0].frames  # the same
+    by_dest = _decoded(routes)
+    assert _param_values(by_dest[(None, frozenset({"a"}))]) == [(PARAM.name, NEW_VALUE)]
+    assert v.params[PARAM.name] == NEW_VALUE
+
+    by_dest = _decoded(link.on_datagram_routed(_param_set(TOO_BIG).pack(gcs), 0.0, "b"))
+    assert v.params[PARAM.name] == NEW_VALUE
+    for dest in (("b", frozenset()), (None, frozenset({"b"}))):
+        assert _param_values(by_dest[dest]) == [(PARAM.name, NEW_VALUE)], dest
+    assert any("refused" in _text(m) for m in by_dest[("b", frozenset())])
+    assert not any(m.get_type() == "STATUSTEXT" for m in by_dest[(None, frozenset({"b"}))])
+
+    routes = link.on_datagram_routed(M.MAVLink_param_set_message(
+        1, 1, b"NO_SUCH_PARAM", 1.0, M.MAV_PARAM_TYPE_REAL32).pack(gcs), 0.0, "a")
+    assert [r.to for r in routes] == ["a"]
+    assert _param_values(_decoded(routes)[("a", frozenset())]) == []
+
+
+def test_param_set_broadcast_waits_for_telemetry_after_on_datagram() -> None:
+    """A caller of plain on_datagram gets the reply; the copy for the other stations comes
+    with the next routed_telemetry, once; with station None there is no copy (one station)."""
+    link = GcsLink(Vehicle(ParamSet(), PaperScenario(), 0.01))
+    gcs = M.MAVLink(None, srcSystem=255, srcComponent=190)
+    reply = link.on_datagram(_param_set(NEW_VALUE).pack(gcs), 0.0, "a")
+    assert _param_values(_decoded([Routed(tuple(reply), "a")])[("a", frozenset())]) == [
+        (PARAM.name, NEW_VALUE)]
+    first = _decoded(link.routed_telemetry(0.0))
+    assert _param_values(first[(None, frozenset({"a"}))]) == [(PARAM.name, NEW_VALUE)]
+    again = _decoded(link.routed_telemetry(0.01))
+    assert all(_param_values(msgs) == [] for msgs in again.values())
+    link.on_datagram(_param_set(PARAM.default).pack(gcs), 1.0)  # station None
+    later = _decoded(link.routed_telemetry(1.0))
+    assert all(_param_values(msgs) == [] for msgs in later.values())
 
 
 def test_routes_in_memory() -> None:
