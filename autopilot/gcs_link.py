@@ -154,7 +154,8 @@ class GcsLink:
         """:meth:`on_datagram` with where each frame goes: the replies to ``station``, then
         what every other station must see at once, to all but ``station`` (which has it in
         its replies): the PARAM_VALUE after a PARAM_SET (mavlink.io parameter protocol: "the
-        recipient should broadcast the current value", set or refused)."""
+        recipient should broadcast the current value", set or refused) and the STATUSTEXT
+        of a parameter change."""
         replies = self.on_datagram(data, now, station)
         out = [Routed(tuple(replies), station)] if replies else []
         return out + self._take_others()
@@ -286,7 +287,8 @@ class GcsLink:
             old = self.vehicle.params[name]
             new = self.vehicle.params.set(name, float(msg.param_value))
             if new != old:
-                self.statustext(f"param {name} {old:g} -> {new:g}")
+                text = f"param {name} {old:g} -> {new:g}"  # an event: everyone's
+                self._send_to_all(lambda: self.statustext(text))
         except ParamError as e:
             self.statustext(f"param set refused: {e}", M.MAV_SEVERITY_WARNING)  # to the setter
         # the value now in force (unchanged if refused), to every station

@@ -141,8 +141,9 @@ def _param_set(value: float) -> Any:
 def test_param_set_is_broadcast_to_every_station(two_stations: tuple[Station, Station]
                                                  ) -> None:
     """Given two ground stations, when a sets a parameter (accepted, then a refused value),
-    then b sees each PARAM_VALUE a gets, with the value in force; a gets it once (it is left
-    out of the broadcast); the refusal's STATUSTEXT stays a's."""
+    then b sees each PARAM_VALUE a gets, with the value in force, and the STATUSTEXT of the
+    change; a gets them once (it is left out of the broadcast); the refusal's STATUSTEXT
+    stays a's."""
     a, b = two_stations
     a.listen(0.2)
     b.listen(0.01)  # both buffers drained
@@ -150,6 +151,9 @@ def test_param_set_is_broadcast_to_every_station(two_stations: tuple[Station, St
     got_a, got_b = a.listen(1.0), b.listen(0.2)
     assert _param_values(got_a) == [(PARAM.name, NEW_VALUE)], _types(got_a)
     assert _param_values(got_b) == [(PARAM.name, NEW_VALUE)], _types(got_b)
+    change = f"param {PARAM.name} {PARAM.default:g} -> {NEW_VALUE:g}"
+    for got in (got_a, got_b):
+        assert [_text(m) for m in got].count(change) == 1, [_text(m) for m in got]
     a.send(_param_set(TOO_BIG))
     got_a, got_b = a.listen(1.0), b.listen(0.2)
     assert _param_values(got_a) == [(PARAM.name, NEW_VALUE)], _types(got_a)
@@ -171,17 +175,21 @@ def _decoded(routes: list[Routed]) -> dict[tuple[Any, frozenset[Any]], list[Any]
 
 def test_param_set_routes_in_memory() -> None:
     """The sans-I/O side: on_datagram_routed gives the PARAM_VALUE of a PARAM_SET to the
-    setter and, the same frame, to every station but the setter; a refused value too (the
-    value in force), its STATUSTEXT to the setter alone; an unknown id has no PARAM_VALUE."""
+    setter and, the same frame, to every station but the setter, with the STATUSTEXT of the
+    change; a refused value too (the value in force), its STATUSTEXT to the setter alone; an
+    unknown id has no PARAM_VALUE."""
     v = Vehicle(ParamSet(), PaperScenario(), 0.01)
     link = GcsLink(v)
     gcs = M.MAVLink(None, srcSystem=255, srcComponent=190)
     routes = link.on_datagram_routed(_param_set(NEW_VALUE).pack(gcs), 0.0, "a")
     assert [(r.to, r.exclude) for r in routes] == [("a", frozenset()),
                                                    (None, frozenset({"a"}))]
-    assert len(routes[1].frames) == 1 and routes[1].frames[0] in routes[0].frames  # the same
+    assert set(routes[1].frames) <= set(routes[0].frames)  # the same frames
     by_dest = _decoded(routes)
     assert _param_values(by_dest[(None, frozenset({"a"}))]) == [(PARAM.name, NEW_VALUE)]
+    change = f"param {PARAM.name} {PARAM.default:g} -> {NEW_VALUE:g}"
+    for dest in (("a", frozenset()), (None, frozenset({"a"}))):
+        assert [_text(m) for m in by_dest[dest]].count(change) == 1, dest
     assert v.params[PARAM.name] == NEW_VALUE
 
     by_dest = _decoded(link.on_datagram_routed(_param_set(TOO_BIG).pack(gcs), 0.0, "b"))
