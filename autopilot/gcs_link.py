@@ -114,6 +114,7 @@ class GcsLink:
             M.MAVLINK_MSG_ID_MISSION_REQUEST_INT: self.missions.on_request,
             M.MAVLINK_MSG_ID_MISSION_REQUEST: self.missions.on_request,
             M.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self.missions.on_clear_all,
+            M.MAVLINK_MSG_ID_MISSION_ACK: self.missions.on_ack,
             M.MAVLINK_MSG_ID_MISSION_SET_CURRENT: self._on_mission_set_current,
             M.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
             M.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode_msg,

@@ -11,8 +11,10 @@ Three parts, each testable alone:
   (distance / ground speed), or longer if the climb rate ``ALT_RATE_MAX`` needs it.
 - ``MissionRunner`` (the vehicle's, sim time) and ``MissionProtocol`` (the GCS link's, wall
   time): upload MISSION_COUNT -> MISSION_REQUEST_INT ... -> MISSION_ACK with a timeout and
-  retries per request, download MISSION_REQUEST_LIST -> MISSION_COUNT -> MISSION_REQUEST_INT
-  -> MISSION_ITEM_INT, MISSION_CLEAR_ALL, MISSION_SET_CURRENT.
+  retries per request (a count over ``MISSION_CAPACITY`` refused with NO_SPACE at once, an
+  error MISSION_ACK from the uploading station ending it), download MISSION_REQUEST_LIST ->
+  MISSION_COUNT -> MISSION_REQUEST_INT -> MISSION_ITEM_INT, MISSION_CLEAR_ALL,
+  MISSION_SET_CURRENT.
 
 Altitudes are heights above the (mean) surface, as for every command (docs/protocol.md,
 "Altitude semantics"). The track runs due north, so a waypoint's latitude gives its
@@ -38,6 +40,11 @@ REQUEST_TIMEOUT_S = 1.5
 """Upload: wall time to wait for an item before asking again."""
 REQUEST_RETRIES = 5
 """Upload: requests of one item re-sent this many times before the upload is cancelled."""
+MISSION_CAPACITY = 0xFFFF - 1
+"""Most items a mission holds (65534): MISSION_CURRENT reports the count in the uint16
+``total``, whose UINT16_MAX means "no mission" (common.xml), so a 65535th item could not be
+told apart. The items live in memory (~300 B each, ~20 MB for a full mission). A larger
+MISSION_COUNT is refused at once with MAV_MISSION_NO_SPACE."""
 MIN_MOVE_S = 2.0
 
 
@@ -266,6 +273,12 @@ class MissionProtocol:
             self._install([])
             self._ack(src, M.MAV_MISSION_ACCEPTED)
             return
+        if msg.count > MISSION_CAPACITY:  # refused before any request; the old mission stays
+            if self._upload is not None and self._upload.partner == src:
+                self._upload = None  # its new upload replaced that one, and failed
+            self._say(f"mission of {msg.count} items refused: at most {MISSION_CAPACITY}")
+            self._ack(src, M.MAV_MISSION_NO_SPACE)
+            return
         self._upload = _Upload(src, int(msg.count), [], now)
         self._request(self._upload, now)
 
@@ -302,6 +315,23 @@ class MissionProtocol:
         self.uploads += 1
         self._say(f"mission of {len(up.items)} items accepted")
         self._ack(src, M.MAV_MISSION_ACCEPTED)
+
+    def on_ack(self, msg: Any, now: float) -> None:
+        """A MISSION_ACK from a ground station. An error from the station uploading
+        (MAV_MISSION_OPERATION_CANCELLED, or any other result but ACCEPTED) ends the upload at
+        once: no more requests or retries, no answer, the old mission kept (mavlink.io mission
+        protocol, "Canceling Operations" and "Errors/Completion": both ends go idle, the
+        vehicle's mission unaltered). Any other MISSION_ACK (the end of a download, another
+        station's, another mission type) changes nothing."""
+        up = self._upload
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        if up is None or up.partner != src or msg.type == M.MAV_MISSION_ACCEPTED or \
+                getattr(msg, "mission_type", 0) != M.MAV_MISSION_TYPE_MISSION:
+            return
+        self._upload = None
+        result = M.enums["MAV_MISSION_RESULT"].get(msg.type)
+        self._say(f"mission upload ended by the ground station at item {len(up.items)} "
+                  f"({result.name if result else msg.type}); the old mission is kept")
 
     def tick(self, now: float) -> None:
         """Re-send an unanswered item request; cancel the upload after REQUEST_RETRIES."""

@@ -13,14 +13,18 @@ import math
 from typing import Any
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.gcs_link import GcsLink
+from autopilot.gcs_link import ALTITUDE_FRAMES, GcsLink
 from autopilot.gnss import HOME_LAT_DEG, HOME_LON_DEG, M_PER_DEG_LAT
 from autopilot.mission import (
+    MISSION_CAPACITY,
     REQUEST_RETRIES,
     REQUEST_TIMEOUT_S,
     Item,
+    MissionProtocol,
     Progress,
     advance,
     height_profile,
@@ -45,9 +49,9 @@ def _vehicle() -> Vehicle:
 
 
 class _Gcs:
-    def __init__(self, link: GcsLink) -> None:
+    def __init__(self, link: GcsLink, sysid: int = 255) -> None:
         self.link = link
-        self.tx = M.MAVLink(None, srcSystem=255, srcComponent=190)
+        self.tx = M.MAVLink(None, srcSystem=sysid, srcComponent=190)
         self.rx = M.MAVLink(None)
 
     def send(self, msg: Any, now: float = 0.0) -> list[Any]:
@@ -170,6 +174,116 @@ def test_fence_and_rally_are_refused_and_count_zero_clears() -> None:
     _upload(g, MISSION)
     r = g.send(M.MAVLink_mission_count_message(1, 1, 0, 0))
     assert _of(r, "MISSION_ACK")[0].type == M.MAV_MISSION_ACCEPTED and v.mission is None
+
+
+def _ticks(g: _Gcs, t0: float) -> list[Any]:
+    """What the vehicle sends over the whole retry window after ``t0`` (every 50 ms)."""
+    out: list[Any] = []
+    t = t0
+    while t < t0 + REQUEST_TIMEOUT_S * (REQUEST_RETRIES + 2):
+        t += 0.05
+        out += g.tick(t)
+    return out
+
+
+def test_a_count_over_the_capacity_is_refused_at_once_and_keeps_the_old_mission() -> None:
+    """Given a mission of 4 items, when a station announces MISSION_CAPACITY + 1 items, then
+    the answer is MISSION_ACK NO_SPACE at once, no item is requested, then or later, and the
+    old mission is still there to fly and to download."""
+    v = _vehicle()
+    g = _Gcs(GcsLink(v))
+    _upload(g, MISSION)
+    before = v.mission
+    r = g.send(M.MAVLink_mission_count_message(1, 1, MISSION_CAPACITY + 1, 0), now=0.0)
+    assert [a.type for a in _of(r, "MISSION_ACK")] == [M.MAV_MISSION_NO_SPACE]
+    assert _of(r, "MISSION_REQUEST_INT") == []
+    later = _ticks(g, 0.0)
+    assert _of(later, "MISSION_REQUEST_INT") == [] and _of(later, "MISSION_ACK") == []
+    assert v.mission is before and before is not None and len(before.items) == len(MISSION)
+    assert _of(g.send(M.MAVLink_mission_request_list_message(1, 1, 0)),
+               "MISSION_COUNT")[0].count == len(MISSION)
+    assert _of(g.send(MISSION[0]), "MISSION_ACK")[0].type == M.MAV_MISSION_DENIED  # no upload
+
+
+def test_a_count_over_the_capacity_ends_only_its_own_stations_upload() -> None:
+    """Given an upload under way, when another station's MISSION_COUNT is refused, then the
+    upload goes on; when the uploader's own new count is refused, then its old upload ends
+    (both ends idle: no retries)."""
+    v = _vehicle()
+    link = GcsLink(v)
+    g, other = _Gcs(link), _Gcs(link, sysid=254)
+    g.send(M.MAVLink_mission_count_message(1, 1, 2, 0), now=0.0)
+    g.send(MISSION[0], now=0.1)
+    r = other.send(M.MAVLink_mission_count_message(1, 1, MISSION_CAPACITY + 1, 0), now=0.2)
+    assert [a.type for a in _of(r, "MISSION_ACK")] == [M.MAV_MISSION_NO_SPACE]
+    assert [q.seq for q in _of(g.tick(0.1 + REQUEST_TIMEOUT_S + 0.01),
+                               "MISSION_REQUEST_INT")] == [1]  # g's upload goes on
+    r = g.send(M.MAVLink_mission_count_message(1, 1, MISSION_CAPACITY + 1, 0), now=2.0)
+    assert [a.type for a in _of(r, "MISSION_ACK")] == [M.MAV_MISSION_NO_SPACE]
+    later = _ticks(g, 2.0)
+    assert _of(later, "MISSION_REQUEST_INT") == [] and _of(later, "MISSION_ACK") == []
+    assert v.mission is None
+
+
+def test_a_count_of_the_capacity_is_accepted() -> None:
+    g = _Gcs(GcsLink(_vehicle()))
+    r = g.send(M.MAVLink_mission_count_message(1, 1, MISSION_CAPACITY, 0))
+    assert [q.seq for q in _of(r, "MISSION_REQUEST_INT")] == [0] and _of(r, "MISSION_ACK") == []
+
+
+@given(st.integers(1, 0xFFFF))  # every count MISSION_COUNT's uint16 can carry
+def test_the_first_answer_to_a_count_is_a_request_or_no_space(count: int) -> None:
+    sent: list[Any] = []
+    proto = MissionProtocol(sent.append, lambda text: None, lambda items: None, list,
+                            lambda: (3.0, 150.0), ALTITUDE_FRAMES)
+    tx, rx = M.MAVLink(None, srcSystem=255, srcComponent=190), M.MAVLink(None)
+    frame = bytearray(M.MAVLink_mission_count_message(1, 1, count, 0).pack(tx))
+    proto.on_count(rx.decode(frame), 0.0)
+    [answer] = sent
+    if count <= MISSION_CAPACITY:
+        assert answer.get_type() == "MISSION_REQUEST_INT" and answer.seq == 0
+    else:
+        assert answer.get_type() == "MISSION_ACK" and answer.type == M.MAV_MISSION_NO_SPACE
+
+
+@pytest.mark.parametrize("result", [M.MAV_MISSION_OPERATION_CANCELLED, M.MAV_MISSION_ERROR])
+def test_a_cancel_from_the_uploading_station_ends_the_upload(result: int) -> None:
+    """Given a mission of 1 item and an upload of 3 under way (item 0 sent, item 1 asked),
+    when the uploading station answers with MISSION_ACK OPERATION_CANCELLED (or another
+    error), then the vehicle sends no more requests, no retries and no ACK, keeps the old
+    mission, and refuses a late item as outside an upload."""
+    v = _vehicle()
+    g = _Gcs(GcsLink(v))
+    _upload(g, MISSION[:1])
+    before = v.mission
+    g.send(M.MAVLink_mission_count_message(1, 1, 3, 0), now=0.0)
+    assert [q.seq for q in _of(g.send(MISSION[0], now=0.1), "MISSION_REQUEST_INT")] == [1]
+    r = g.send(M.MAVLink_mission_ack_message(1, 1, result, M.MAV_MISSION_TYPE_MISSION),
+               now=0.2)
+    assert _of(r, "MISSION_REQUEST_INT") == [] and _of(r, "MISSION_ACK") == []
+    later = _ticks(g, 0.2)
+    assert _of(later, "MISSION_REQUEST_INT") == [] and _of(later, "MISSION_ACK") == []
+    assert v.mission is before and before is not None and len(before.items) == 1
+    assert _of(g.send(MISSION[1], now=10.0), "MISSION_ACK")[0].type == M.MAV_MISSION_DENIED
+
+
+def test_acks_that_do_not_cancel_this_upload_change_nothing() -> None:
+    """An ACCEPTED from the uploader, a cancel from another station and a cancel of another
+    mission type leave the upload going: its next item completes it."""
+    v = _vehicle()
+    link = GcsLink(v)
+    g, other = _Gcs(link), _Gcs(link, sysid=254)
+    g.send(M.MAVLink_mission_count_message(1, 1, 2, 0), now=0.0)
+    g.send(MISSION[0], now=0.1)
+    for who, result, mission_type in (
+            (g, M.MAV_MISSION_ACCEPTED, M.MAV_MISSION_TYPE_MISSION),
+            (other, M.MAV_MISSION_OPERATION_CANCELLED, M.MAV_MISSION_TYPE_MISSION),
+            (g, M.MAV_MISSION_OPERATION_CANCELLED, M.MAV_MISSION_TYPE_FENCE)):
+        assert who.send(M.MAVLink_mission_ack_message(1, 1, result, mission_type),
+                        now=0.2) == []
+    r = g.send(MISSION[1], now=0.3)
+    assert [a.type for a in _of(r, "MISSION_ACK")] == [M.MAV_MISSION_ACCEPTED]
+    assert v.mission is not None and len(v.mission.items) == 2
 
 
 def _items() -> list[Item]:
