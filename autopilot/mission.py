@@ -319,10 +319,11 @@ class MissionProtocol:
     def on_ack(self, msg: Any, now: float) -> None:
         """A MISSION_ACK from a ground station. An error from the station uploading
         (MAV_MISSION_OPERATION_CANCELLED, or any other result but ACCEPTED) ends the upload at
-        once: no more requests or retries, no answer, the old mission kept (mavlink.io mission
-        protocol, "Canceling Operations" and "Errors/Completion": both ends go idle, the
-        vehicle's mission unaltered). Any other MISSION_ACK (the end of a download, another
-        station's, another mission type) changes nothing."""
+        once: no more requests or retries, no MISSION_ACK back (a STATUSTEXT says so), the
+        old mission kept (mavlink.io mission protocol, "Canceling Operations" and
+        "Errors/Completion": both ends go idle, the vehicle's mission unaltered). Any other
+        MISSION_ACK (the end of a download, another station's, another mission type) changes
+        nothing."""
         up = self._upload
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         if up is None or up.partner != src or msg.type == M.MAV_MISSION_ACCEPTED or \
