@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 
 import seaskim._kernels
 from autopilot.laws import _core as ctrl
+from autopilot.laws._shared import Rec
 from autopilot.reference import reference_at
 from seaskim import _codec
 from seaskim._jit import cache_depends_on
@@ -63,9 +64,16 @@ ACT_DROP, ACT_DUPLICATE, ACT_STALE, ACT_STEP, ACT_RESET, ACT_STEPPED = range(6)
 reply, a late copy (no answer), step (the caller's), reset then step (the caller's), stepped
 (the reply in the buffer)."""
 
-N_ROW_HEAD = 22
-"""The debug row's columns before the law fields: time_usec .. elevator_unsat_rad, then
-radar_valid, height_mode, eta_est_m, eta_mean_m, hs_est_m (``vehicle.DEBUG_COLUMNS``)."""
+DEBUG_HEAD_COLUMNS: tuple[str, ...] = (
+    "time_usec", "h_meas_m", "hdot_meas_m_s", "h_d_m", "hdot_d_m_s", "theta_d_rad", "e_h_m",
+    "e_2u_m_s", "e_th_rad", "e_2d_rad_s", "d_hat_m_s2", "ndo_gain", "lyap_ctrl",
+    "thrust_cmd_n", "elevator_cmd_rad", "thrust_unsat_n", "elevator_unsat_rad", "radar_valid",
+    "height_mode", "eta_est_m", "eta_mean_m", "hs_est_m")
+"""The debug record's columns before the law fields (``vehicle.DEBUG_COLUMNS`` starts with
+these): the frame's stamp (us) and radar values, the controller's, then the step's radar
+validity (1/0), HGT_MODE flown and the sea estimator's eta, mean surface and Hs."""
+DEBUG_HEAD = np.dtype([(name, np.float64) for name in DEBUG_HEAD_COLUMNS])
+N_ROW_HEAD = len(DEBUG_HEAD_COLUMNS)
 
 
 @njit(cache=True)
@@ -116,8 +124,7 @@ def lockstep_rule(ep: NDArray[np.int64], stamp: int, session: int) -> int:
 def on_frame(data: bytes, sysid: int, compid: int, key: NDArray[np.uint8],
              streams: NDArray[np.int64], sig: NDArray[np.int64], counts: NDArray[np.int64],
              values: NDArray[np.float64], ep: NDArray[np.int64], fast: bool, dt_s: float,
-             g: NDArray[np.float64], st: NDArray[np.float64], out: NDArray[np.float64],
-             ref_table: NDArray[np.float64], ref_initial_h_m: float,
+             core: NDArray[np.void], ref_table: NDArray[np.float64], ref_initial_h_m: float,
              decoded: NDArray[np.float64], row: NDArray[np.float64],
              law_slots: NDArray[np.int64], reply: NDArray[np.uint8]) -> tuple[int, int]:
     """One sensor datagram (see module doc): (ACT_*, how many drops were counted). With
@@ -129,8 +136,8 @@ def on_frame(data: bytes, sysid: int, compid: int, key: NDArray[np.uint8],
         return ACT_DROP, dropped
     action = lockstep_rule(ep, stamp, session)
     if action == ACT_STEP and fast:
-        ep[E_LEN] = step_reply(values, dt_s, g, st, out, ref_table, ref_initial_h_m, decoded,
-                               row, law_slots, reply, ep[E_SEQ], sysid, compid, key, sig)
+        ep[E_LEN] = step_reply(values, dt_s, core, ref_table, ref_initial_h_m, decoded, row,
+                               law_slots, reply, ep[E_SEQ], sysid, compid, key, sig)
         ep[E_SEQ] = (ep[E_SEQ] + 1) & 0xFF
         ep[E_STEPS] += 1
         return ACT_STEPPED, dropped
@@ -138,17 +145,17 @@ def on_frame(data: bytes, sysid: int, compid: int, key: NDArray[np.uint8],
 
 
 @njit(cache=True)
-def step_reply(values: NDArray[np.float64], dt_s: float, g: NDArray[np.float64],
-               st: NDArray[np.float64], out: NDArray[np.float64],
+def step_reply(values: NDArray[np.float64], dt_s: float, core: NDArray[np.void],
                ref_table: NDArray[np.float64], ref_initial_h_m: float,
                decoded: NDArray[np.float64], row: NDArray[np.float64],
                law_slots: NDArray[np.int64], reply: NDArray[np.uint8], seq: int, sysid: int,
                compid: int, key: NDArray[np.uint8], sig: NDArray[np.int64]) -> int:
     """One control step on a frame's wire ``values``; the reply datagram's length in
     ``reply`` (see module doc; signed with ``key`` when it is a key, ``sig`` the signing
-    stream's link id and last timestamp). ``decoded`` gets the SI sensor values, ``out`` the control
-    core's output, ``row`` the debug record (``law_slots[i]``: the row column of the law's
-    i-th extra value)."""
+    stream's link id and last timestamp). ``decoded`` gets the SI sensor values, ``core`` is
+    the controller's record (``autopilot.laws._core.CORE``: its ``out`` the step's command
+    and debug record), ``row`` the debug record (``law_slots[i]``: the row column of the
+    law's i-th extra value)."""
     stamp = int(values[0])
     t, h, hdot, v, gamma, theta, q, x, h_cal = decoded_values(
         stamp, values[1], values[2], values[3], values[4], values[5], values[6], values[7],
@@ -156,9 +163,13 @@ def step_reply(values: NDArray[np.float64], dt_s: float, g: NDArray[np.float64],
     decoded[0], decoded[1], decoded[2], decoded[3], decoded[4] = t, h, hdot, v, gamma
     decoded[5], decoded[6], decoded[7], decoded[8] = theta, q, x, h_cal
     h_d, hdot_d, hddot_d = reference_at(ref_table, ref_initial_h_m, t)
-    ctrl.control_step(g, st, t, h, hdot, v, gamma, theta, q, h_cal, h_d, hdot_d, hddot_d,
-                      dt_s, out)
-    throttle, elevator = actuator_values(out[ctrl.O_THRUST], out[ctrl.O_ELEVATOR])
+    inp = core[0].inp
+    inp.t_s, inp.h_m, inp.hdot_m_s, inp.v_m_s, inp.gamma_rad = t, h, hdot, v, gamma
+    inp.theta_rad, inp.q_rad_s, inp.h_cal_m = theta, q, h_cal
+    inp.h_d_m, inp.hdot_d_m_s, inp.hddot_d_m_s2, inp.dt_s = h_d, hdot_d, hddot_d, dt_s
+    ctrl.control_step(core)
+    out = core[0].out
+    throttle, elevator = actuator_values(out.thrust_n, out.elevator_rad)
     n = _codec.actuator_datagram(reply, stamp & 0xFFFFFFFF, stamp >> 32, _LOCKSTEP, throttle,
                                  elevator, _MODE_HIL, seq, sysid, compid, key, sig)
     debug_row(stamp, h, hdot, out, law_slots, row)
@@ -166,19 +177,21 @@ def step_reply(values: NDArray[np.float64], dt_s: float, g: NDArray[np.float64],
 
 
 @njit(cache=True)
-def debug_row(stamp: int, h_m: float, hdot_m_s: float, out: NDArray[np.float64],
-              law_slots: NDArray[np.int64], row: NDArray[np.float64]) -> None:
+def debug_row(stamp: int, h_m: float, hdot_m_s: float, out: Rec, law_slots: NDArray[np.int64],
+              row: NDArray[np.float64]) -> None:
     """The debug record of one step (``vehicle.DEBUG_COLUMNS``) from the control core's
-    ``out``; a law field the flying law does not have is NaN."""
-    row[0], row[1], row[2] = stamp, h_m, hdot_m_s
-    for j in range(10):  # h_d_m .. lyap_ctrl
-        row[3 + j] = out[ctrl.O_H_D + j]
-    row[13], row[14] = out[ctrl.O_THRUST], out[ctrl.O_ELEVATOR]
-    row[15], row[16] = out[ctrl.O_THRUST_UNSAT], out[ctrl.O_ELEVATOR_UNSAT]
-    row[17] = 1.0 if out[ctrl.O_RADAR_VALID] != 0.0 else 0.0
-    row[18] = np.float64(int(out[ctrl.O_HEIGHT_MODE]))
-    row[19], row[20], row[21] = out[ctrl.O_ETA_EST], out[ctrl.O_ETA_MEAN], out[ctrl.O_HS_EST]
+    ``out`` record; a law field the flying law does not have is NaN."""
+    r = row[:N_ROW_HEAD].view(DEBUG_HEAD)[0]
+    r.time_usec, r.h_meas_m, r.hdot_meas_m_s = stamp, h_m, hdot_m_s
+    r.h_d_m, r.hdot_d_m_s, r.theta_d_rad = out.h_d_m, out.hdot_d_m_s, out.theta_d_rad
+    r.e_h_m, r.e_2u_m_s, r.e_th_rad, r.e_2d_rad_s = (out.e_h_m, out.e_2u_m_s, out.e_th_rad,
+                                                     out.e_2d_rad_s)
+    r.d_hat_m_s2, r.ndo_gain, r.lyap_ctrl = out.d_hat_m_s2, out.ndo_gain, out.lyap_ctrl
+    r.thrust_cmd_n, r.elevator_cmd_rad = out.thrust_n, out.elevator_rad
+    r.thrust_unsat_n, r.elevator_unsat_rad = out.thrust_unsat_n, out.elevator_unsat_rad
+    r.radar_valid = 1.0 if out.radar_valid else 0.0
+    r.height_mode = np.float64(out.height_mode)
+    r.eta_est_m, r.eta_mean_m, r.hs_est_m = out.eta_est_m, out.eta_mean_m, out.hs_est_m
     row[N_ROW_HEAD:] = math.nan
-    for i in range(int(out[ctrl.O_N_EXTRA])):
-        row[N_ROW_HEAD + law_slots[i]] = out[ctrl.O_EXTRA + i]
-
+    for i in range(out.n_extra):
+        row[N_ROW_HEAD + law_slots[i]] = out.extra[i]

@@ -4,7 +4,7 @@ The laws are plug-ins (``autopilot/laws/``, one module per law or family, regist
 name); this facade is what the vehicle and the in-process runner call. Each step it takes
 the parameter values when one has changed (re-trimming when CRUISE_SPD changes, switching
 law when CTRL_TYPE changes), applies the one radar validity rule and hold
-(:class:`~autopilot.laws.base.RadarHold`), and returns the selected law's
+(``autopilot.laws._core.control_step``), and returns the selected law's
 ``(Command, Debug)``. The paper's laws (all height-through-thrust, pitch by Eq. 13):
 
 - ``ndoab``: backstepping thrust (Eq. 21) with the NDO of Eq. 15 and quasi-adaptive L (Eq. 20)
@@ -18,13 +18,13 @@ law when CTRL_TYPE changes), applies the one radar validity rule and hold
 
 Beyond the paper, height through attitude and speed through thrust (``autopilot/laws/
 _attitude.py``, docs/paper-notes.md section 28): ``ndoab-lift``, ``bs-lift``, ``tecs``,
-``pid-lift``.
+``pid-lift``; and any law an installed package registers (docs/adding-a-law.md).
 
-The per-step maths is compiled (``autopilot/laws/_core.py``: every law, the radar rule,
-the height modes, the sea estimator); this facade packs the parameters into the core's
-configuration array when one changes and turns its output array into ``(Command, Debug)``.
-``core_arrays()`` hands the very same arrays to a compiled runner that calls
-``_core.control_step`` itself.
+The per-step maths is compiled (``autopilot/laws/_core.py``: the radar rule, the height
+modes, the sea estimator, the dispatch; each law's step in its module); this facade packs
+the parameters into the core's configuration record when one changes and turns its output
+record into ``(Command, Debug)``. :meth:`Controller.core` hands the very same record to a
+compiled runner that calls ``_core.control_step`` itself.
 
 Pure computation on floats: parameters come from :class:`autopilot.params.ParamSet`; an
 accepted change takes effect at the next step.
@@ -36,13 +36,11 @@ import math
 
 import numpy as np
 
-from autopilot.laws import LAWS, _core
+from autopilot.laws import LAWS, _core, layout
 from autopilot.laws.base import (
     Command,
     Debug,
     Law,
-    Limits,
-    OperatingPoint,
     RadarCounts,
     SensorLike,
     Sensors,
@@ -59,9 +57,7 @@ __all__ = ["Command", "Controller", "Debug", "SensorLike", "Sensors", "backstepp
 
 _control_step = _core.control_step
 _NAN = math.nan
-(_O_THRUST, _O_ELEVATOR, _O_SINGULAR, _O_RADAR_VALID, _O_HEIGHT_MODE, _O_N_EXTRA,
- _O_EXTRA) = (_core.O_THRUST, _core.O_ELEVATOR, _core.O_SINGULAR, _core.O_RADAR_VALID,
-              _core.O_HEIGHT_MODE, _core.O_N_EXTRA, _core.O_EXTRA)
+_new = tuple.__new__
 
 
 class Controller:
@@ -74,18 +70,16 @@ class Controller:
     def __init__(self, params: ParamSet, model: AirframeParams | None = None) -> None:
         self.params = params
         self.model = model or AirframeParams()
-        self._g = np.full(_core.N_G, math.nan)
-        self._st = _core.control_state()
-        self._out = np.full(_core.N_OUT, math.nan)
-        self.radar = RadarCounts(self._st)
-        self._laws: dict[str, Law] = {}
+        self._core = _core.new_core()
+        self._inp = self._core["inp"]
+        self.radar = RadarCounts(self._core["s"])
         self._trim_key: float | None = None
         self._params_version = -1
         self._trim()  # solve it now (scipy import and all), not in the first control step
         self._configure()
 
     @property
-    def law(self) -> Law:
+    def law(self) -> type[Law]:
         """The law flying now."""
         if self._params_version != self.params.version:
             self._configure()
@@ -96,17 +90,18 @@ class Controller:
         """Names of the values in ``Debug.extra`` for the law flying now."""
         return self.law.debug_fields
 
-    def core_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(g, st, out) of the compiled core (``_core.control_step``), configured for the
-        current parameters: the arrays :meth:`update` itself uses (a runner that steps them
-        must call :meth:`core_arrays` again after a parameter change)."""
+    def core(self) -> np.ndarray:
+        """The compiled core's record (a one-element ``_core.CORE`` array, for
+        ``_core.control_step``), configured for the current parameters: the record
+        :meth:`update` itself uses (a runner that steps it must call :meth:`core` again
+        after a parameter change)."""
         if self._params_version != self.params.version:
             self._configure()
-        return self._g, self._st, self._out
+        return self._core
 
     def reset(self) -> None:
         """Forget all internal state (observers, integrators, last valid radar sample)."""
-        _core.control_reset(self._st)
+        _core.control_reset(self._core)
 
     def _trim(self) -> tuple[float, float]:
         v0 = self.params["CRUISE_SPD"]  # trim is solved again only when V0 changes
@@ -117,32 +112,26 @@ class Controller:
         return self._theta_d, self._thrust_trim
 
     def _configure(self) -> None:
-        """Take the current parameter values (a parameter changed): re-pack ``g``."""
+        """Take the current parameter values (a parameter changed): re-pack the configuration
+        record (``_core.SHARED_CONFIG`` and every law's gains), then the entry rules."""
         p = dict(self.params)
         theta_d, thrust_trim = self._trim()
-        op = OperatingPoint(theta_d, thrust_trim,
-                            Limits(p["THR_MIN"], p["THR_MAX"], math.radians(p["ELEV_MAX"])),
-                            math.sin(math.radians(p["PITCH_MIN_DEG"])))
-        name = self.params.controller
-        law = self._laws.get(name)
-        if law is None:
-            law = self._laws[name] = LAWS[name](self.model)
-        g, m = self._g, self.model
-        g.fill(math.nan)  # a slot the law does not write stays NaN
-        g[_core.G_LAW] = law.number
-        g[_core.G_MODE] = int(p["HGT_MODE"])
-        g[_core.G_THETA_D], g[_core.G_THRUST_TRIM] = op.theta_d_rad, op.thrust_trim_n
-        lim = op.limits
-        g[_core.G_THR_MIN], g[_core.G_THR_MAX] = lim.thrust_min_n, lim.thrust_max_n
-        g[_core.G_ELEV_MAX], g[_core.G_SIN_MIN] = lim.elevator_max_rad, op.sin_min
-        g[_core.G_MASS], g[_core.G_RHO], g[_core.G_AREA] = (m.mass_kg, m.air_density_kg_m3,
-                                                            m.wing_area_m2)
-        g[_core.G_CL0], g[_core.G_CLA] = m.cl0, m.cl_alpha
-        g[_core.G_H_MIN], g[_core.G_CLR_K] = p["H_MIN"], p["HGT_CLR_K"]
-        g[_core.G_MEAN_TAU], g[_core.G_VAR_TAU] = p["HGT_MEAN_TAU"], p["HGT_VAR_TAU"]
-        g[_core.G_K:_core.G_K + _core.N_K] = m.kernel_constants
-        law.configure(p, op, g)
-        _core.control_enter(g, self._st)  # first selection of a law, entry into a mode
+        law = LAWS[self.params.controller]
+        m = self.model
+        c = self._core["c"]
+        for name, value in (
+                ("law", law.number), ("mode", int(p["HGT_MODE"])), ("theta_d_rad", theta_d),
+                ("thrust_trim_n", thrust_trim), ("thr_min_n", p["THR_MIN"]),
+                ("thr_max_n", p["THR_MAX"]), ("elev_max_rad", math.radians(p["ELEV_MAX"])),
+                ("sin_min", math.sin(math.radians(p["PITCH_MIN_DEG"]))),
+                ("v0_m_s", p["CRUISE_SPD"]), ("mass_kg", m.mass_kg),
+                ("rho_kg_m3", m.air_density_kg_m3), ("area_m2", m.wing_area_m2),
+                ("cl0", m.cl0), ("cl_alpha", m.cl_alpha), ("k", m.kernel_constants),
+                ("h_min_m", p["H_MIN"]), ("clr_k", p["HGT_CLR_K"]),
+                ("mean_tau_s", p["HGT_MEAN_TAU"]), ("var_tau_s", p["HGT_VAR_TAU"])):
+            c[name] = value
+        layout.write_gains(c, _core.GAIN_ROWS, p)
+        _core.control_enter(self._core)  # first selection of a law, entry into a mode
         self._law = law
         self._params_version = self.params.version
 
@@ -150,28 +139,22 @@ class Controller:
         """One control step: command for the next ``dt_s`` seconds and the debug record."""
         if self._params_version != self.params.version:  # a parameter changed: re-read all
             self._configure()
-        _control_step(self._g, self._st, s.t_s, s.h_m, s.hdot_m_s, s.v_m_s, s.gamma_rad,
-                      s.theta_rad, s.q_rad_s, getattr(s, "h_cal_m", _NAN), ref.h_m,
-                      ref.hdot_m_s, ref.hddot_m_s2, dt_s, self._out)
+        self._inp[0] = (s.t_s, s.h_m, s.hdot_m_s, s.v_m_s, s.gamma_rad, s.theta_rad,
+                        s.q_rad_s, getattr(s, "h_cal_m", _NAN), ref.h_m, ref.hdot_m_s,
+                        ref.hddot_m_s2, dt_s, False)
+        _control_step(self._core)
         return self.result()
 
     def result(self) -> tuple[Command, Debug]:
-        """The last step's ``(Command, Debug)``, read off the core's output array (also
-        after a compiled caller stepped it: ``core_arrays``)."""
-        o = self._out.tolist()
-        n = int(o[_O_N_EXTRA])
+        """The last step's ``(Command, Debug)``, read off the core's output record (also
+        after a compiled caller stepped it: :meth:`core`)."""
+        o = self._core["out"][0].item()  # OUT's order: Command, Debug less extra, extra
+        extra = tuple(o[21][:o[20]].tolist()) if o[20] else ()
         # tuple.__new__: the NamedTuples without their Python-level __new__ (this runs every
-        # step); the field order is the layout's (checked at import below)
-        return _new(Command, (o[_O_THRUST], o[_O_ELEVATOR])), _new(Debug, (
-            o[2], o[3], o[4], o[5], o[6], o[7], o[8], o[9], o[10], o[11], o[12], o[13],
-            o[_O_SINGULAR] != 0.0, o[_O_RADAR_VALID] != 0.0,
-            tuple(o[_O_EXTRA:_O_EXTRA + n]) if n else (), int(o[_O_HEIGHT_MODE]), o[17],
-            o[18], o[19]))
+        # step); the field order is the record's (checked at import below)
+        return _new(Command, (o[0], o[1])), _new(Debug, (*o[2:16], extra, *o[16:20]))
 
 
-_new = tuple.__new__
-assert Debug._fields[:12] == ("h_d_m", "hdot_d_m_s", "theta_d_rad", "e_h_m", "e_2u_m_s",
-                              "e_th_rad", "e_2d_rad_s", "d_hat_m_s2", "ndo_gain", "lyap_ctrl",
-                              "thrust_unsat_n", "elevator_unsat_rad")
-assert (_core.O_H_D, _core.O_ELEVATOR_UNSAT, _core.O_ETA_EST, _core.O_ETA_MEAN,
-        _core.O_HS_EST) == (2, 13, 17, 18, 19)
+assert _core.OUT.names == (*Command._fields, *(f for f in Debug._fields if f != "extra"),
+                           "n_extra", "extra")
+assert Debug._fields.index("extra") == 14 and len(Debug._fields) == 19

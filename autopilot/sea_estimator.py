@@ -12,7 +12,7 @@ estimate is not biased towards its first sample):
 - the variance of ``eta_raw - eta_mean`` (window ``var_tau_s``), giving
   ``hs_m = 4 sqrt(var)`` (spec section 2's definition of Hs).
 
-The equations are compiled with the controller's (``autopilot.laws._core.sea_update``, which
+The equations are compiled with the controller's (``autopilot.laws._shared.sea_update``, which
 the controller runs on its own state array in modes mean and clearance); this class is the
 same estimator on a state of its own, for analyses and tests. Pure computation on floats: no
 I/O, no clock (style rule 1).
@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from autopilot.laws import _core
+from autopilot.laws import _shared, layout
 
 
 class SeaEstimate(NamedTuple):
@@ -59,24 +59,24 @@ class SeaEstimator:
     __slots__ = ("_st",)
 
     def __init__(self) -> None:
-        self._st = np.empty(_core.SEA_N_ST)
+        self._st = np.zeros(1, layout.state_dtype(_shared.SEA_STATE))
         self.reset()
 
     def reset(self) -> None:
-        _core.sea_reset(self._st, 0)
+        self._st[0] = layout.reset_values(_shared.SEA_STATE)
 
     @property
     def count(self) -> int:
-        return int(self._st[0])
+        return int(self._st["n"][0])
 
     def update(self, h_cal_m: float, h_m: float, dt_s: float, p: SeaEstimatorParams
                ) -> SeaEstimate:
         """Take one radar/INS pair (both finite: the caller's rule); returns the estimate."""
-        _core.sea_update(self._st, 0, float(h_cal_m), float(h_m), float(dt_s),
-                         float(p.mean_tau_s), float(p.var_tau_s))
+        _shared.sea_update(self._st[0], float(h_cal_m), float(h_m), float(dt_s),
+                           float(p.mean_tau_s), float(p.var_tau_s))
         return self.hold()
 
     def hold(self) -> SeaEstimate:
         """The last estimate (a frame without a radar sample)."""
-        _, _, _, eta, mean, rate, hs = self._st.tolist()
+        _, _, _, eta, mean, rate, hs = self._st[0].item()
         return SeaEstimate(eta, mean, rate, hs)

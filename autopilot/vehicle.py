@@ -33,18 +33,16 @@ LAW_FIELDS: tuple[str, ...] = tuple(dict.fromkeys(
 column each, NaN on the frames of a law that does not have it. Fixed names rather than
 positional ``extra_i`` columns, so a law changed in flight (CTRL_TYPE) needs no side table."""
 
-STEP_COLUMNS: tuple[str, ...] = ("radar_valid", "height_mode", "eta_est_m", "eta_mean_m",
-                                 "hs_est_m")
+STEP_COLUMNS: tuple[str, ...] = _endpoint.DEBUG_HEAD_COLUMNS[-5:]
 """Per-step values of the controller facade: the radar validity (1/0), HGT_MODE flown (0
 follow, 1 mean, 2 clearance) and the sea estimator's eta, mean surface and Hs (NaN in follow)."""
+assert STEP_COLUMNS == ("radar_valid", "height_mode", "eta_est_m", "eta_mean_m", "hs_est_m")
 
 DEBUG_EXTRA_COLUMNS: tuple[str, ...] = STEP_COLUMNS + LAW_FIELDS
 """The record columns after the thrust/elevator ones: :func:`debug_extras` gives their values."""
 
-DEBUG_COLUMNS = ("time_usec", "h_meas_m", "hdot_meas_m_s", "h_d_m", "hdot_d_m_s", "theta_d_rad",
-                 "e_h_m", "e_2u_m_s", "e_th_rad", "e_2d_rad_s", "d_hat_m_s2", "ndo_gain",
-                 "lyap_ctrl", "thrust_cmd_n", "elevator_cmd_rad", "thrust_unsat_n",
-                 "elevator_unsat_rad") + DEBUG_EXTRA_COLUMNS
+DEBUG_COLUMNS = _endpoint.DEBUG_HEAD_COLUMNS + LAW_FIELDS
+"""The autopilot's debug record (``_endpoint.debug_row`` fills a row)."""
 
 _NO_LAW_FIELDS = (math.nan,) * len(LAW_FIELDS)
 _SLOTS: dict[tuple[str, ...], tuple[int, ...]] = {}
@@ -160,26 +158,26 @@ class Vehicle:
             for item in self.mission.update(s.t_s, s.x_m, s.v_m_s, self.reference,
                                             self.params["ALT_RATE_MAX"]):
                 self.events.append((s.t_s, f"mission item {item} reached"))
-        g, st, out, table, h0, decoded, row, slots = self.wire_args()
-        n = _endpoint.step_reply(values, self.frame_dt_s, g, st, out, table, h0, decoded, row,
-                                 slots, reply, seq, sysid, compid, key, sig)
+        core, table, h0, decoded, row, slots = self.wire_args()
+        n = _endpoint.step_reply(values, self.frame_dt_s, core, table, h0, decoded, row, slots,
+                                 reply, seq, sysid, compid, key, sig)
         self.wire_stepped()
         return int(n)
 
     def wire_args(self) -> tuple[Any, ...]:
         """The compiled step's arguments after the wire values and the frame period (see
-        ``_endpoint.step_reply``): the controller's arrays configured for the current
+        ``_endpoint.step_reply``): the controller's record configured for the current
         parameters, the reference's table and initial height, the step's sensor, record row
         and law-column arrays. Prepared again only after a parameter change or a new
         reference."""
         table, h0 = self.reference.table()
         if self.params.version != self._wire_version or table is not self._wire_table:
-            g, st, out = self.controller.core_arrays()
+            core = self.controller.core()
             fields = self.controller.debug_fields
             if fields != self._slots_key:
                 self._law_slots = np.array([LAW_FIELDS.index(f) for f in fields], np.int64)
                 self._slots_key = fields
-            self._wire_args = (g, st, out, table, h0, self._decoded, self.debug_row,
+            self._wire_args = (core, table, h0, self._decoded, self.debug_row,
                                self._law_slots)
             self._wire_version, self._wire_table = self.params.version, table
         return self._wire_args

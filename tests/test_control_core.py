@@ -1,5 +1,5 @@
 """The compiled controller core (autopilot/laws/_core.py): callable from compiled code on the
-facade's own arrays, and parameters changed in flight take effect at the next step."""
+facade's own record, and parameters changed in flight take effect at the next step."""
 
 from __future__ import annotations
 
@@ -21,14 +21,16 @@ N = 400
 
 
 @njit  # no cache: numba would not see a change of _core.py (its module doc)
-def _fly_core(g: np.ndarray, st: np.ndarray, out: np.ndarray, rows: np.ndarray,
-              dt_s: float, result: np.ndarray) -> None:
+def _fly_core(core: np.ndarray, rows: np.ndarray, dt_s: float, result: np.ndarray) -> None:
     """A compiled loop calling control_step, as a whole-flight runner does."""
+    inp = core[0].inp
     for i in range(rows.shape[0]):
         r = rows[i]
-        control_step(g, st, r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9],
-                     r[10], dt_s, out)
-        result[i, :] = out
+        inp.t_s, inp.h_m, inp.hdot_m_s, inp.v_m_s, inp.gamma_rad = r[0], r[1], r[2], r[3], r[4]
+        inp.theta_rad, inp.q_rad_s, inp.h_cal_m = r[5], r[6], r[7]
+        inp.h_d_m, inp.hdot_d_m_s, inp.hddot_d_m_s2, inp.dt_s = r[8], r[9], r[10], dt_s
+        control_step(core)
+        result[i] = core[0].out
 
 
 def _rows() -> np.ndarray:
@@ -58,8 +60,8 @@ def _rows() -> np.ndarray:
 def test_control_step_called_from_njit_code_equals_the_facade(law: str, mode: int) -> None:
     """Given two controllers with the same parameters, when one is stepped by
     ``Controller.update`` and the other by a compiled (@njit) loop calling
-    ``_core.control_step`` on its ``core_arrays()``, then every command and debug value is
-    identical (bit for bit) at every step, the radar counters agree and the output layout is
+    ``_core.control_step`` on its ``core()``, then every command and debug value is
+    identical (bit for bit) at every step, the radar counters agree and the output record is
     the Debug record's."""
     params = for_paper(law, 7) | {"HGT_MODE": float(mode)}
     rows = _rows()
@@ -70,25 +72,27 @@ def test_control_step_called_from_njit_code_equals_the_facade(law: str, mode: in
         cmd, dbg = py.update(s, RefPoint(r[8], r[9], r[10]), DT)
         expected.append((cmd, dbg))
     compiled = Controller(ParamSet(params))
-    g, st, out = compiled.core_arrays()
-    result = np.full((N, _core.N_OUT), np.nan)
-    _fly_core(g, st, out, rows, DT, result)
+    result = np.zeros(N, _core.OUT)
+    _fly_core(compiled.core(), rows, DT, result)
     for i, (cmd, dbg) in enumerate(expected):
         got = result[i]
-        want = [cmd.thrust_n, cmd.elevator_rad, *dbg[:12], float(dbg.singular),
-                float(dbg.radar_valid), float(dbg.height_mode), dbg.eta_est_m,
-                dbg.eta_mean_m, dbg.hs_est_m, float(len(dbg.extra)), *dbg.extra]
-        np.testing.assert_array_equal(got[:len(want)], np.array(want), err_msg=f"step {i}")
+        assert (got["thrust_n"], got["elevator_rad"]) == tuple(cmd), f"step {i}"
+        for name in dbg._fields:
+            if name == "extra":
+                assert tuple(got["extra"][:got["n_extra"]]) == dbg.extra, f"step {i}"
+            else:
+                assert got[name] == getattr(dbg, name) or (
+                    math.isnan(got[name]) and math.isnan(getattr(dbg, name))), (i, name)
     assert compiled.radar.counts() == py.radar.counts()
     assert py.radar.counts()["no_sample_frames"] == 1
-    assert int(result[-1, _core.O_HEIGHT_MODE]) == mode
-    assert int(result[-1, _core.O_N_EXTRA]) == len(py.debug_fields)
+    assert result[-1]["height_mode"] == mode
+    assert result[-1]["n_extra"] == len(py.debug_fields)
 
 
 def test_a_parameter_changed_in_flight_takes_effect_at_the_next_step() -> None:
     """Given the NDOAB controller in flight, when NDO_L0 is set to 3 between two steps, then
-    the next step's observer gain is Eq. 20 with L0 = 3 (and core_arrays() shows the new
-    value); when CTRL_TYPE then selects pid, the next step flies pid (no NDO: d_hat = 0,
+    the next step's observer gain is Eq. 20 with L0 = 3 (and core() shows the new value);
+    when CTRL_TYPE then selects pid, the next step flies pid (no NDO: d_hat = 0,
     gain 0) with the trim-centred thrust of its PID."""
     params = ParamSet(for_paper("ndoab", 7))
     ctrl = Controller(params)
@@ -98,8 +102,7 @@ def test_a_parameter_changed_in_flight_takes_effect_at_the_next_step() -> None:
     lever = (1 + 0.3 * 2.0) * (1 + 0.05 * 1.5)
     assert dbg.ndo_gain == pytest.approx(2.0 / lever, rel=1e-15)
     params.set("NDO_L0", 3.0)
-    g, _, _ = ctrl.core_arrays()
-    assert g[_core.G_L0] == 3.0
+    assert ctrl.core()["c"]["ndo"]["l0"][0] == 3.0
     _, dbg = ctrl.update(s._replace(t_s=0.01), ref, DT)
     assert dbg.ndo_gain == pytest.approx(3.0 / lever, rel=1e-15)
     assert dbg.d_hat_m_s2 != 0.0  # the observer kept running through the change
@@ -155,12 +158,15 @@ def test_entering_a_height_mode_restarts_the_sea_estimator() -> None:
     assert dbg.height_mode == 1 and dbg.eta_mean_m == 2.75 and dbg.eta_est_m == 2.75
 
 
-def test_the_cache_stamp_covers_the_kernels_it_links() -> None:
-    """A cached core function is stale when seaskim/_kernels.py changes (numba itself stamps
-    a cached function with its own file only; seaskim._jit.cache_depends_on adds the
-    kernels' source hash)."""
+def test_the_cache_stamp_covers_the_kernels_and_every_law_it_links() -> None:
+    """A cached core function is stale when seaskim/_kernels.py or a law's file changes
+    (numba itself stamps a cached function with its own file only;
+    seaskim._jit.cache_depends_on adds their source hashes), so a law edited, added or
+    removed recompiles the dispatch."""
     import hashlib
 
     stamp = _core.control_step._cache._impl.locator.get_source_stamp()  # type: ignore[attr-defined]
-    with open(_core._kernels.__file__, "rb") as f:
-        assert hashlib.sha256(f.read()).digest() in stamp
+    for path in (_core._kernels.__file__, *_core.LAW_FILES):
+        with open(path, "rb") as f:
+            assert hashlib.sha256(f.read()).digest() in stamp, path
+    assert len(_core.LAW_FILES) >= 7  # ndoab (and ldo), bs, pid, smc, ndi, eso, the lift laws

@@ -1,24 +1,23 @@
 """Control laws as plug-ins: the registry.
 
-Each module of this package declares one or more :class:`~autopilot.laws.base.Law`
-subclasses and registers them with :func:`register`; the modules are found by listing the
-package. A law's step is compiled: it is a branch for its number in ``_core`` (all the
-per-step maths, ``autopilot/laws/_core.py``; its docstring says how a law is added), and its
-class here declares it and packs its gains into the core's configuration array. ``CTRL_TYPE``
-is the law's declared ``number``; the numbers must run 0..n-1 without gaps and each must have
-a branch in the core (both checked here). ``base`` holds the interface.
+A law is one module: a :class:`~autopilot.laws.base.Law` subclass that declares its name,
+parameter rows, state and debug values and names its compiled step, registered with
+:func:`register` (docs/adding-a-law.md). The registry finds them in this package (every
+module not starting with ``_``) and in installed packages through the entry-point group
+``seaskim.laws`` (an entry point names a module; importing it registers its laws), so nobody
+forks seaskim to fly a law of their own. ``autopilot/laws/_core.py`` composes the compiled
+controller's records and its dispatch from what is registered here.
 
-    @register
-    class Mine(ThrustLaw):          # or AttitudeLaw, or Law
-        name, number, summary = "mine", 11, "what it does"
-        params = (Param("MINE_K", "1/s", 0.0, 10.0, 1.0, "its gain"),)
-        slots = MappingProxyType({"MINE_K": _core.G_MINE_K})   # where configure writes it
-        k: float                    # MINE_K (Law.configure sets it too, for inspection)
+Refused, with a :class:`LawError` naming the law: a taken name or number, CTRL_TYPE numbers
+that leave a gap, a step that is not a compiled (numba) function, too many debug values,
+a parameter group declared by two laws, a row read but declared nowhere, a state name that
+clashes with the shared state.
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.metadata
 import pkgutil
 from collections.abc import Mapping
 from types import MappingProxyType
@@ -28,31 +27,110 @@ if TYPE_CHECKING:
     from autopilot.laws.base import Law
     from autopilot.paramdef import Param
 
+ENTRY_POINT_GROUP = "seaskim.laws"
+"""The entry-point group of installed packages' laws (each entry point names a module)."""
+N_EXTRA_MAX = 8
+"""At most this many debug values a law (``out.extra``)."""
+
+
+class LawError(ValueError):
+    """A law the registry refuses (the message names it and says why)."""
+
+
 _L = TypeVar("_L", bound="type[Law]")
 _REGISTRY: dict[str, type[Law]] = {}
 
 
 def register(cls: _L) -> _L:
-    """Class decorator: make a law selectable by its ``name`` (CTRL_TYPE = its ``number``)."""
+    """Class decorator: make a law selectable by its ``name``."""
     if cls.name in _REGISTRY and _REGISTRY[cls.name] is not cls:
-        raise ValueError(f"two control laws are named {cls.name!r}")
+        raise LawError(f"two control laws are named {cls.name!r}")
     _REGISTRY[cls.name] = cls
     return cls
 
 
-def _discover() -> Mapping[str, type[Law]]:
-    for info in pkgutil.iter_modules(__path__):
-        if info.name != "base" and not info.name.startswith("_"):
-            importlib.import_module(f"{__name__}.{info.name}")
-    ordered = sorted(_REGISTRY.values(), key=lambda c: c.number)
+def _load_plugins() -> None:
+    for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            importlib.import_module(ep.value.split(":")[0])
+        except LawError:
+            raise
+        except Exception as e:  # a broken plug-in: say which, do not hide it
+            raise LawError(f"the law module {ep.value!r} (entry point {ep.name!r} of "
+                           f"{getattr(ep.dist, 'name', '?')}) failed to import: "
+                           f"{type(e).__name__}: {e}") from e
+
+
+def _numbered(classes: list[type[Law]]) -> list[type[Law]]:
+    """Give the laws without a ``number`` the next free ones (in name order); check them."""
+    taken: dict[int, str] = {}
+    for cls in classes:
+        if cls.number is not None:
+            if cls.number in taken:
+                raise LawError(f"laws {taken[cls.number]!r} and {cls.name!r} both declare "
+                               f"CTRL_TYPE {cls.number}")
+            taken[cls.number] = cls.name
+    free = (n for n in range(10_000) if n not in taken)
+    for cls in sorted((c for c in classes if c.number is None), key=lambda c: c.name):
+        cls.number = next(free)
+    ordered = sorted(classes, key=lambda c: c.number or 0)
     numbers = [c.number for c in ordered]
     if numbers != list(range(len(ordered))):
-        raise ValueError(f"control-law numbers must be 0..{len(ordered) - 1}, got {numbers}")
-    from autopilot.laws import _core
+        raise LawError(f"CTRL_TYPE numbers must run 0..{len(ordered) - 1} without a gap, got "
+                       f"{numbers} ({', '.join(c.name for c in ordered)})")
+    return ordered
 
-    missing = [c.name for c in ordered if c.number not in _core.LAW_NUMBERS]
-    if missing:
-        raise ValueError(f"control laws without a step in autopilot.laws._core: {missing}")
+
+def _check(ordered: list[type[Law]]) -> None:
+    from autopilot.laws import layout
+    from autopilot.laws._shared import SHARED_STATE
+    from autopilot.laws.base import SHARED_PARAMS
+    shared_state = {name for name, _ in SHARED_STATE} | {
+        "invalid_frames", "no_sample_frames", "mode_prev", "created"}
+    owner: dict[str, str] = {layout.gain_field(r)[0]: "the shared rows" for r in SHARED_PARAMS}
+    declared = {r.name: r for r in SHARED_PARAMS}
+    keys: dict[str, str] = {}
+    for cls in ordered:
+        where = f"law {cls.name!r} ({cls.__module__})"
+        if not hasattr(cls.step, "py_func"):
+            raise LawError(f"{where}: its step must be an @njit(cache=True) function, "
+                           f"got {cls.step!r}")
+        if len(cls.debug_fields) > N_EXTRA_MAX:
+            raise LawError(f"{where}: at most {N_EXTRA_MAX} debug fields, got "
+                           f"{len(cls.debug_fields)}")
+        key = cls.key()
+        if key in keys or key in shared_state:
+            raise LawError(f"{where}: its state name {key!r} is taken by "
+                           f"{keys.get(key, 'the shared state')}")
+        keys[key] = cls.name
+        try:
+            layout.state_dtype(cls.state)
+        except (layout.LayoutError, TypeError) as e:
+            raise LawError(f"{where}: bad state declaration: {e}") from None
+        for row in cls.params:
+            group = layout.gain_field(row)[0]
+            if owner.setdefault(group, cls.name) != cls.name:
+                raise LawError(f"{where}: its parameter {row.name} is in the group "
+                               f"{group!r} of {owner[group]}; a law's parameters need a "
+                               "prefix of their own")
+            if row.name in declared and declared[row.name] != row:
+                raise LawError(f"{where}: parameter {row.name} is declared differently "
+                               "by another law")
+            declared[row.name] = row
+    for cls in ordered:
+        missing = [r.name for r in cls.reads if r.name not in declared]
+        if missing:
+            raise LawError(f"law {cls.name!r} ({cls.__module__}) reads {missing}, which no "
+                           "registered law declares")
+
+
+def _discover() -> Mapping[str, type[Law]]:
+    for info in pkgutil.iter_modules(__path__):
+        if info.name not in ("base", "layout") and not info.name.startswith("_"):
+            importlib.import_module(f"{__name__}.{info.name}")
+    _load_plugins()
+    ordered = _numbered(list(_REGISTRY.values()))
+    _check(ordered)
     return MappingProxyType({c.name: c for c in ordered})
 
 
@@ -61,8 +139,9 @@ LAWS: Mapping[str, type[Law]] = _discover()
 
 
 def law_params() -> tuple[Param, ...]:
-    """The laws' own parameter rows, in CTRL_TYPE order (autopilot.params collects them)."""
-    return tuple(p for cls in LAWS.values() for p in cls.params)
+    """The laws' own parameter rows, in CTRL_TYPE order, each once (autopilot.params
+    collects them)."""
+    return tuple(dict.fromkeys(p for cls in LAWS.values() for p in cls.params))
 
 
-__all__ = ["LAWS", "law_params", "register"]
+__all__ = ["ENTRY_POINT_GROUP", "LAWS", "N_EXTRA_MAX", "LawError", "law_params", "register"]

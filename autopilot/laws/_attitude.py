@@ -1,30 +1,47 @@
 """The parts the height-through-attitude laws share (``ndoab-lift``, ``bs-lift``, ``tecs``,
-``pid-lift``; realistic-sea-skimming section 4): their parameter rows and configuration.
+``pid-lift``; realistic-sea-skimming section 4; docs/paper-notes.md section 28): their
+parameter rows, their family class and their compiled frame.
 
 These laws make height with the wing (pitch, hence angle of attack, hence lift) and hold
-airspeed with thrust. Each of them computes a pitch demand ``theta_c`` (its own height law)
-and a thrust (the airspeed loop, or its own); the frame
-(``autopilot.laws._core.attitude_law_step``) does the rest: the second-order command filter
-(``_core.command_filter``: theta_f and its two derivatives), the pitch law of Eq. 13 tracking
-theta_f (``_core.pitch_law``), the airspeed loop (``_core.speed_hold``), saturation and the
-debug record.
+airspeed with thrust. Each law's step reads the frame (:func:`attitude_frame`: the model at
+the measured state), computes its pitch demand ``theta_c`` and its thrust (the airspeed loop
+:func:`speed_hold`, or its own) and ends with :func:`attitude_finish`: the second-order
+command filter (:func:`command_filter`: theta_f and its two derivatives), the pitch law of
+Eq. 13 tracking theta_f, saturation and the debug record (theta_d = theta_f; extra:
+theta_c, theta_f, V0 - V, then the law's own values from ``out.extra[3]`` on).
 
-A leading underscore keeps the registry from looking for a law here. Pure computation on
-floats: no I/O, no clock (style rule 1).
+Each law keeps the frame's state (:data:`FRAME_STATE`) as ``s.<key>.att``.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections import namedtuple
 from typing import ClassVar
 
-import numpy as np
+from numba import njit
 
-from autopilot.laws import _core
-from autopilot.laws.base import Law, OperatingPoint
+from autopilot.laws import _shared
+from autopilot.laws._shared import (
+    _COS_MIN,
+    _NAN,
+    Rec,
+    airframe,
+    clip,
+    pitch_law,
+    sat_elevator,
+    sat_thrust,
+)
+from autopilot.laws.base import Law
+from autopilot.laws.layout import StateDecl
 from autopilot.paramdef import Param
+from seaskim import _kernels
+from seaskim._jit import cache_depends_on
+from seaskim._kernels import channels, lift_drag
+from seaskim.airframe import G_M_S2
 from seaskim.envelope import EnvelopeLimits
+
+cache_depends_on(__file__, _kernels.__file__, _shared.__file__)
 
 _ENV = EnvelopeLimits()
 _P = Param
@@ -44,36 +61,151 @@ ATTITUDE_PARAMS: tuple[Param, ...] = (
     _P("SPD_KI", "1/s^2", 0.0, 20.0, 0.2, "Airspeed loop integral gain kI (thrust)"),
     _P("SPD_IMAX", "m", 0.0, 1000.0, 50.0, "Airspeed loop integrator clamp |int(V0 - V) dt|"),
 )
-"""Rows read by every attitude law (declared once, on ``ndoab-lift``; the others read them)."""
+"""Rows read by every attitude law (declared once, on ``ndoab-lift``; the others read them):
+``c.att`` and ``c.spd``."""
+
+FRAME_STATE: StateDecl = (
+    ("filt_rad", 0.0), ("filt_rate_rad_s", 0.0), ("filt_on", False),  # theta_f, theta_f'
+    ("spd_i_m", 0.0),  # the airspeed loop's int (V0 - V) dt
+    ("thrust_prev_n", 0.0), ("thrust_prev_on", False),  # thrust applied over the last step
+)
+"""One attitude law's frame state (``s.<key>.att``)."""
+
 
 class AttitudeLaw(Law):
-    """Height through attitude, speed through thrust: the frame of the four attitude laws
-    (step: ``_core.attitude_law_step``, one branch per law for its pitch demand).
-
-    ``Debug.theta_d_rad`` is theta_f; ``Debug.extra`` holds :attr:`base_fields` then the
-    subclass's :attr:`own_fields` (``debug_fields`` is their concatenation). Configured with
-    ATTITUDE_PARAMS (angles of attack to rad) and V0 = CRUISE_SPD.
-    """
+    """Height through attitude, speed through thrust: the frame of the attitude laws (module
+    doc). ``Debug.extra`` holds :attr:`base_fields` then the subclass's :attr:`own_fields`
+    (``debug_fields`` is their concatenation); ``state`` is the frame's state as ``att``
+    then :attr:`own_state`."""
 
     base_fields: ClassVar[tuple[str, ...]] = ("theta_c_rad", "theta_f_rad", "v_err_m_s")
     own_fields: ClassVar[tuple[str, ...]] = ()
+    own_state: ClassVar[StateDecl] = ()
+    reads = ATTITUDE_PARAMS
 
     def __init_subclass__(cls, **kw: object) -> None:
         super().__init_subclass__(**kw)
         cls.debug_fields = cls.base_fields + cls.own_fields
-        if len(cls.debug_fields) > _core.N_EXTRA_MAX:
-            raise ValueError(f"{cls.__name__}: at most {_core.N_EXTRA_MAX} debug fields")
+        cls.state = (("att", FRAME_STATE), *cls.own_state)
 
-    def configure(self, p: Mapping[str, float], op: OperatingPoint, g: np.ndarray) -> None:
-        super().configure(p, op, g)
-        self.filt_w, self.filt_z = p["ATT_FILT_W"], p["ATT_FILT_Z"]
-        self.att_a2, self.att_a4 = p["ATT_A2"], p["ATT_A4"]
-        self.alpha_min = math.radians(p["ATT_AMIN"])
-        self.alpha_max = math.radians(p["ATT_AMAX"])
-        self.spd_kv, self.spd_ki, self.spd_imax = p["SPD_KV"], p["SPD_KI"], p["SPD_IMAX"]
-        self.v0 = p["CRUISE_SPD"]
-        g[_core.G_ATT_W], g[_core.G_ATT_Z] = self.filt_w, self.filt_z
-        g[_core.G_ATT_A2], g[_core.G_ATT_A4] = self.att_a2, self.att_a4
-        g[_core.G_ATT_AMIN], g[_core.G_ATT_AMAX] = self.alpha_min, self.alpha_max
-        g[_core.G_SPD_KV], g[_core.G_SPD_KI] = self.spd_kv, self.spd_ki
-        g[_core.G_SPD_IMAX], g[_core.G_V0] = self.spd_imax, self.v0
+
+AttitudeFrame = namedtuple("AttitudeFrame", ("f_th", "g_th", "lift_n", "drag_n", "cos_alpha",
+                                             "thrust_prev_n"))
+"""The model at the measured state: the pitch channel (f_th, g_the), lift and drag (N),
+cos(alpha) (NaN for a non-finite alpha) and the thrust applied over the last step (the trim
+thrust before the first)."""
+
+
+@njit(cache=True)
+def attitude_frame(c: Rec, att: Rec, x: Rec) -> AttitudeFrame:
+    """The model at the measured state (module doc); ``att`` the law's frame state."""
+    k = airframe(c)
+    _, _, f_th, g_th = channels(x.v_m_s, x.gamma_rad, x.theta_rad, x.q_rad_s, k)
+    alpha = x.theta_rad - x.gamma_rad
+    if not math.isfinite(alpha):
+        alpha = _NAN
+    lift, drag = lift_drag(k[0] * x.v_m_s * x.v_m_s, alpha, k)
+    thrust_prev = att.thrust_prev_n if att.thrust_prev_on else c.thrust_trim_n
+    return AttitudeFrame(f_th, g_th, lift, drag, math.cos(alpha), thrust_prev)
+
+
+@njit(cache=True)
+def lever_cos(cos_alpha: float) -> float:
+    """cos(alpha) for the 1 / cos(alpha) of a thrust law, at least 0.1 (|alpha| < 84 deg)."""
+    return cos_alpha if cos_alpha > _COS_MIN else _COS_MIN
+
+
+@njit(cache=True)
+def command_filter(att: Rec, command: float, w: float, zeta: float, theta: float, q: float,
+                   dt_s: float) -> tuple[float, float, float]:
+    """Second-order command filter theta_f'' = w^2 (theta_c - theta_f) - 2 zeta w theta_f'
+    (state in ``att``): semi-implicit Euler at the control period, started at the measured
+    pitch and rate; (theta_f, theta_f', theta_f'') of this step."""
+    if not att.filt_on or not math.isfinite(att.filt_rad + att.filt_rate_rad_s):
+        att.filt_rad = theta
+        att.filt_rate_rad_s = q
+        att.filt_on = True
+    value, rate = att.filt_rad, att.filt_rate_rad_s
+    accel = w * w * (command - value) - 2.0 * zeta * w * rate
+    rate_new = rate + dt_s * accel
+    att.filt_rate_rad_s = rate_new
+    att.filt_rad = value + dt_s * rate_new
+    return value, rate, accel
+
+
+@njit(cache=True)
+def speed_hold(c: Rec, att: Rec, x: Rec, fr: AttitudeFrame) -> float:
+    """The airspeed loop (realistic-sea-skimming section 4 item 5), unsaturated thrust (N):
+
+        T = (m (kV (V0 - V) + kI int(V0 - V) + g sin(gamma)) + D) / cos(alpha)
+
+    the integral (``att.spd_i_m``) clamped to +-SPD_IMAX and frozen while the thrust is
+    saturated in the direction of the error (anti-windup)."""
+    m = c.mass_kg
+    err = c.v0_m_s - x.v_m_s
+    cos_a = lever_cos(fr.cos_alpha)
+    base = m * (c.spd.kv * err + G_M_S2 * math.sin(x.gamma_rad)) + fr.drag_n
+    thrust = (base + m * c.spd.ki * att.spd_i_m) / cos_a
+    pushing = ((thrust >= c.thr_max_n and err > 0.0)
+               or (thrust <= c.thr_min_n and err < 0.0))
+    if not pushing:
+        imax = c.spd.imax
+        att.spd_i_m = clip(att.spd_i_m + err * x.dt_s, -imax, imax)
+    return thrust
+
+
+@njit(cache=True)
+def alpha_for_lift(c: Rec, accel_m_s2: float, v: float, gamma: float) -> float:
+    """Lift inverted to attitude (section 4 item 2): the angle of attack (rad) whose lift gives
+    the vertical acceleration ``accel_m_s2`` = L cos(gamma) / m at the measured V and gamma,
+    alpha_c = sat((m u_c / (qbar S cos(gamma)) - CL0) / CLa) within [ATT_AMIN, ATT_AMAX].
+    Without lift authority (qbar S cos(gamma) ~ 0) the upper limit if lift is wanted, else the
+    lower one."""
+    a_min, a_max = c.att.amin_rad, c.att.amax_rad
+    qs_cos = 0.5 * c.rho_kg_m3 * c.area_m2 * v * v * math.cos(gamma)
+    if qs_cos > 1e-6:
+        raw = (c.mass_kg * accel_m_s2 / qs_cos - c.cl0) / c.cl_alpha
+    else:
+        raw = a_max if accel_m_s2 > 0.0 else a_min
+    return clip(raw, a_min, a_max)
+
+
+@njit(cache=True)
+def envelope_pitch(c: Rec, x: Rec, theta_rad: float) -> float:
+    """A pitch demand kept inside the angle-of-attack envelope around the measured gamma."""
+    return clip(theta_rad, x.gamma_rad + c.att.amin_rad, x.gamma_rad + c.att.amax_rad)
+
+
+@njit(cache=True)
+def attitude_finish(c: Rec, att: Rec, x: Rec, fr: AttitudeFrame, theta_c: float,
+                    thrust_n: float, e_h: float, e_2u: float, lyap: float, d_hat: float,
+                    gain: float, n_own: int, out: Rec) -> None:
+    """The command filter, Eq. 13 tracking theta_f with its rates, saturation and the debug
+    record (module doc); the law's ``n_own`` values are in ``out.extra[3:]`` already."""
+    theta_f, thd_f, thdd_f = command_filter(att, theta_c, c.att.filt_w, c.att.filt_z,
+                                            x.theta_rad, x.q_rad_s, x.dt_s)
+    elevator, e_th, e_2d = pitch_law(fr.f_th, fr.g_th, theta_f, x.theta_rad, x.q_rad_s,
+                                     c.att.a2, c.att.a4, thd_f, thdd_f)
+    applied = sat_thrust(thrust_n, c.thr_min_n, c.thr_max_n)
+    att.thrust_prev_n = applied
+    att.thrust_prev_on = True
+    out.thrust_n = applied
+    out.elevator_rad = sat_elevator(elevator, c.elev_max_rad)
+    out.h_d_m = x.h_d_m
+    out.hdot_d_m_s = x.hdot_d_m_s
+    out.theta_d_rad = theta_f
+    out.e_h_m = e_h
+    out.e_2u_m_s = e_2u
+    out.e_th_rad = e_th
+    out.e_2d_rad_s = e_2d
+    out.d_hat_m_s2 = d_hat
+    out.ndo_gain = gain
+    out.lyap_ctrl = lyap
+    out.thrust_unsat_n = thrust_n
+    out.elevator_unsat_rad = elevator
+    out.singular = False
+    out.radar_valid = x.valid
+    out.n_extra = 3 + n_own
+    out.extra[0] = theta_c
+    out.extra[1] = theta_f
+    out.extra[2] = c.v0_m_s - x.v_m_s

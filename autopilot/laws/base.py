@@ -1,12 +1,12 @@
 """The control-law interface and the declarations the laws share.
 
-- :class:`Law`: the interface. A law is constructed with the autopilot's airframe model, and
-  is configured from the parameter values whenever one changes: it writes its gains into the
-  configuration array ``g`` of the compiled core (``autopilot/laws/_core.py``), which holds
-  every law's step and the shared parts (radar hold, NDO, backstepping, Eq. 13, saturation).
+- :class:`Law`: the interface. A law is one module: its class declares its name, its
+  parameter rows (its gains: ``autopilot.laws.layout``), its state and its debug values, and
+  names its compiled step, ``step(c, s, x, out)`` on the named records that
+  ``autopilot/laws/_core.py`` composes from every registered law (docs/adding-a-law.md).
 - :class:`ThrustLaw`: the paper's structure (height through thrust, pitch by Eq. 13 to the
-  trim pitch).
-- The shared formulas, re-exported from the core (compiled, callable from Python):
+  trim pitch; the frame is ``autopilot.laws._thrust``).
+- The shared formulas, re-exported from ``_shared`` (compiled, callable from Python):
   :func:`ndo_gain`, :func:`ndo_z_rate` (Eq. 15 / 20), :func:`backstepping_u` (Eq. 12 / 21),
   :func:`pitch_law` (Eq. 13), :func:`clip`, :func:`sat_thrust`, :func:`sat_elevator`; the
   limits and operating point (:class:`Limits`, :class:`OperatingPoint`), the radar counters
@@ -19,14 +19,13 @@ Pure computation on floats: no I/O, no clock (style rule 1).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
-from types import MappingProxyType
-from typing import ClassVar, NamedTuple, Protocol
+from typing import Any, ClassVar, NamedTuple, Protocol
 
 import numpy as np
 
-from autopilot.laws import _core
+from autopilot.laws import _shared
+from autopilot.laws.layout import StateDecl
 from autopilot.paramdef import Param
 from seaskim.airframe import AirframeParams
 from seaskim.airframe import channels_kernel as channels_kernel  # re-exported
@@ -133,14 +132,14 @@ LIMIT_PARAMS: tuple[Param, ...] = (
 """Rows of the operating point, the actuator limits and the thrust-lever guard."""
 
 
-# ---- shared formulas: compiled, in autopilot/laws/_core.py (re-exported here) ------------
-backstepping_u = _core.backstepping_u
-clip = _core.clip
-ndo_gain = _core.ndo_gain
-ndo_z_rate = _core.ndo_z_rate
-pitch_law = _core.pitch_law
-sat_elevator = _core.sat_elevator
-sat_thrust = _core.sat_thrust
+# ---- shared formulas: compiled, in autopilot/laws/_shared.py (re-exported here) ----------
+backstepping_u = _shared.backstepping_u
+clip = _shared.clip
+ndo_gain = _shared.ndo_gain
+ndo_z_rate = _shared.ndo_z_rate
+pitch_law = _shared.pitch_law
+sat_elevator = _shared.sat_elevator
+sat_thrust = _shared.sat_thrust
 
 
 @dataclass(frozen=True)
@@ -167,8 +166,8 @@ class OperatingPoint:
 
 # ---- shared state -------------------------------------------------------------------------
 class RadarCounts:
-    """The radar hold's counters, read from the controller's state array (spec section 3;
-    issue 12 item 2; the hold itself is ``_core.radar_hold``).
+    """The radar hold's counters, read from the controller's state record (spec section 3;
+    issue 12 item 2; the hold itself is ``_shared.radar_hold``).
 
     A sample is valid when h and hdot are finite (``_core.control_step``, the one place). On a
     dropout the last valid sample is extrapolated at its rate (h0 + hdot0 (t - t0), hdot0).
@@ -183,15 +182,15 @@ class RadarCounts:
     __slots__ = ("_st",)
 
     def __init__(self, st: np.ndarray) -> None:
-        self._st = st
+        self._st = st  # the controller's state record array (1 element)
 
     @property
     def invalid_frames(self) -> int:
-        return int(self._st[_core.S_INVALID_FRAMES])
+        return int(self._st["invalid_frames"][0])
 
     @property
     def no_sample_frames(self) -> int:
-        return int(self._st[_core.S_NO_SAMPLE_FRAMES])
+        return int(self._st["no_sample_frames"][0])
 
     def counts(self) -> dict[str, int]:
         """The counters, for a run's summary."""
@@ -200,59 +199,60 @@ class RadarCounts:
 
 # ---- the interface ------------------------------------------------------------------------
 class Law:
-    """A control law's declaration: (sensors, radar height/rate, reference) -> (Command, Debug).
+    """A control law's declaration: (sensors, held radar height/rate, reference) ->
+    (Command, Debug), by its compiled :attr:`step`.
 
-    A law module declares a subclass with ``name`` (the CTRL_TYPE name), ``number`` (its
-    CTRL_TYPE value, fixed for ever: ground stations store it), ``summary`` (one line),
-    ``params`` (its own parameter rows, collected into ``autopilot.params.TABLE``) and
-    ``debug_fields`` (names of the values it puts in ``Debug.extra``), and registers it with
-    ``autopilot.laws.register``. Its step is compiled: the branch for its ``number`` in
-    ``autopilot.laws._core`` (that module's doc says how a law is added); the class packs its
-    gains into the configuration array ``g`` there (:meth:`configure`, slots ``slots``).
+    A law module declares a subclass and registers it (``@autopilot.laws.register``):
+
+    - ``name`` (the CTRL_TYPE name), ``summary`` (one line), ``number`` (its CTRL_TYPE value;
+      the built-in laws' are fixed for ever, ground stations store them; ``None``: the next
+      free numbers, in name order, after the declared ones);
+    - ``params``: its own parameter rows (the parameter table collects them); a row
+      ``PREFIX_REST`` is the gain ``c.prefix.rest`` of the configuration record (degrees
+      become ``rest_rad``, in radians: ``autopilot.laws.layout``);
+    - ``reads``: rows declared by another law or family that its step reads too;
+    - ``state``: its own state, ``(name, initial value)`` pairs, ``s.<key>.<name>`` in the
+      step (``key``: the name with ``-`` as ``_``); a reset restores the initial values, and
+      also the shared state named in ``restarts`` (``"ndo"``: the NDO of Eq. 15);
+    - ``debug_fields``: the names of its values in ``out.extra`` (``Debug.extra``), at most
+      ``_core.N_EXTRA_MAX``;
+    - ``step``: its compiled step, ``step(c, s, x, out) -> None`` (an ``@njit(cache=True)``
+      function of its module): ``c`` the configuration, ``s`` the state, ``x`` the step's
+      inputs as the law flies them (held radar height, height mode applied), ``out`` the
+      command and the debug record it writes (``autopilot/laws/_core.py``'s doc lists the
+      fields).
     """
 
     name: ClassVar[str]
-    number: ClassVar[int]
+    number: ClassVar[int | None] = None
     summary: ClassVar[str]
     params: ClassVar[tuple[Param, ...]] = ()
+    reads: ClassVar[tuple[Param, ...]] = ()
+    state: ClassVar[StateDecl] = ()
+    restarts: ClassVar[tuple[str, ...]] = ()
     debug_fields: ClassVar[tuple[str, ...]] = ()
     in_paper: ClassVar[bool] = False
     """One of the paper's seven laws (its Tables: ``gcs reproduce`` flies these by default)."""
-    slots: ClassVar[Mapping[str, int]] = MappingProxyType({})
-    """Parameter name -> its ``_core.G_*`` slot, copied as is by :meth:`configure`."""
+    step: ClassVar[Any] = None
 
-    def __init__(self, model: AirframeParams) -> None:
-        self.model = model
+    @classmethod
+    def key(cls) -> str:
+        """Its name as a record field (``s.<key>``)."""
+        return cls.name.replace("-", "_")
 
-    def configure(self, p: Mapping[str, float], op: OperatingPoint, g: np.ndarray) -> None:
-        """Take the parameter values (called again whenever one changes): write the law's
-        gains into ``g``.
-
-        Each of the law's own rows also becomes an attribute named by the id after its
-        prefix, in lower case (``PID_KP`` -> ``self.kp``), for inspection; the value the
-        step uses is the one in ``g`` (``slots``). A subclass that needs more extends this.
-        """
-        self.op = op
-        for row in self.params:
-            setattr(self, row.name.split("_", 1)[-1].lower(), p[row.name])
-        for name, i in self.slots.items():
-            g[i] = p[name]
+    @classmethod
+    def rows(cls) -> tuple[Param, ...]:
+        """Every parameter row its step reads (its own, then the ones it reads)."""
+        return cls.params + cls.reads
 
 
 class ThrustLaw(Law):
     """The paper's structure: height through thrust, pitch by Eq. 13 to the trim pitch
-    (``_core.thrust_law_step``; a law of that family is a branch there writing its thrust).
+    (``autopilot.laws._thrust``: each law's step computes its thrust inside that frame).
 
-    Configured with the shared backstepping gains (BS_A1..A4) and NDO gains (NDO_L0, KH, KHD).
+    Reads the shared backstepping gains (BS_A1..A4: ``c.bs``) and NDO gains (NDO_L0, KH, KHD:
+    ``c.ndo``).
     """
 
     in_paper = True  # the paper's seven laws are exactly its height-through-thrust ones
-
-    def configure(self, p: Mapping[str, float], op: OperatingPoint, g: np.ndarray) -> None:
-        super().configure(p, op, g)
-        self.a1, self.a3 = p["BS_A1"], p["BS_A3"]
-        self.a2, self.a4 = p["BS_A2"], p["BS_A4"]
-        self.l0, self.kh, self.khd = p["NDO_L0"], p["NDO_KH"], p["NDO_KHD"]
-        g[_core.G_A1], g[_core.G_A3] = self.a1, self.a3
-        g[_core.G_A2], g[_core.G_A4] = self.a2, self.a4
-        g[_core.G_L0], g[_core.G_KH], g[_core.G_KHD] = self.l0, self.kh, self.khd
+    reads = SHARED_PARAMS

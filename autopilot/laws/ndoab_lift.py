@@ -9,25 +9,33 @@
   d_hat from the NDO of Eq. 15 on this channel (f = f0, g = 1, U = the applied lift
   acceleration) with the quasi-adaptive gain of Eq. 20 (its own LIFT_L0/KH/KHD); u_c inverted
   to alpha_c within the envelope, theta_c = alpha_c + gamma, then the shared command filter,
-  Eq. 13 on theta_f and the airspeed loop (``autopilot.laws._attitude``).
+  Eq. 13 on theta_f and the airspeed loop (the frame: ``autopilot.laws._attitude``).
 - ``bs-lift``: the same with d_hat = 0 (so the NDO's contribution is measurable).
 
 The applied lift U and f0 are **computed from the model with the measured state** (V, gamma,
 theta: alpha = theta - gamma) and the thrust the law commanded over the last step (after
-saturation); no accelerometer is used. Step: ``autopilot.laws._core.attitude_law_step``.
+saturation); no accelerometer is used.
 Gains: docs/paper-notes.md.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
 
-import numpy as np
+from numba import njit
 
-from autopilot.laws import _core, register
-from autopilot.laws._attitude import ATTITUDE_PARAMS, AttitudeLaw
-from autopilot.laws.base import OperatingPoint
+from autopilot.laws import register
+from autopilot.laws._attitude import (
+    ATTITUDE_PARAMS,
+    AttitudeLaw,
+    alpha_for_lift,
+    attitude_finish,
+    attitude_frame,
+    speed_hold,
+)
+from autopilot.laws._shared import Rec, backstepping_u, ndo_advance, ndo_estimate, ndo_gain
 from autopilot.paramdef import Param
+from seaskim.airframe import G_M_S2
 
 _P = Param
 LIFT_PARAMS: tuple[Param, ...] = (
@@ -38,29 +46,70 @@ LIFT_PARAMS: tuple[Param, ...] = (
     _P("LIFT_KHD", "s/m", 0.0, 10, 0.0,
        "Lift-channel NDO quasi-adaptive Khd on |hdot| (Eq. 20)"),
 )
-"""The lift laws' own rows (read by both; declared once, on ``ndoab-lift``)."""
+"""The lift laws' own rows (read by both; declared once, on ``ndoab-lift``): ``c.lift``."""
+
+
+@njit(cache=True)
+def lift_step(c: Rec, s: Rec, att: Rec, x: Rec, out: Rec, with_ndo: bool) -> None:
+    """Backstepping on hddot = f0 + u + d with u = L cos(gamma) / m (G = 1 in Eq. 21), d_hat
+    from the lift-channel NDO (``with_ndo``) or 0; ``att`` the law's frame state."""
+    fr = attitude_frame(c, att, x)
+    inv_m = 1.0 / c.mass_kg
+    f0 = (fr.thrust_prev_n * math.sin(x.theta_rad) - fr.drag_n * math.sin(x.gamma_rad)) * inv_m \
+        - G_M_S2
+    u_applied = fr.lift_n * math.cos(x.gamma_rad) * inv_m
+    g = c.lift
+    e_h = x.h_d_m - x.h_m
+    e_2u = x.hdot_m_s - x.hdot_d_m_s - g.k1 * e_h
+    d_hat = 0.0
+    gain = 0.0
+    if with_ndo:  # d_hat = z + L hdot, d_hat(0) = 0
+        ndo = s.ndo
+        if ndo.on and not math.isfinite(ndo.z):
+            ndo.on = False  # a non-finite state (absurd inputs) restarts the observer
+        gain = ndo_gain(g.l0, g.kh, g.khd, e_h, x.hdot_m_s)
+        d_hat = ndo_estimate(ndo, gain, x.hdot_m_s)
+        # Eq. 15, one Euler step with the lift acceleration applied over this step
+        ndo_advance(ndo, gain, x.hdot_m_s, f0, 1.0, u_applied, x.dt_s)
+    u_c = backstepping_u(f0, 1.0, e_h, e_2u, x.hddot_d_m_s2, d_hat, g.k1, g.k3)
+    alpha_c = alpha_for_lift(c, u_c, x.v_m_s, x.gamma_rad)
+    thrust = speed_hold(c, att, x, fr)
+    out.extra[3] = u_c
+    out.extra[4] = u_applied
+    out.extra[5] = f0
+    out.extra[6] = alpha_c
+    attitude_finish(c, att, x, fr, alpha_c + x.gamma_rad, thrust, e_h, e_2u,
+                    0.5 * (e_h * e_h + e_2u * e_2u), d_hat, gain, 4, out)
+
+
+@njit(cache=True)
+def ndoab_lift_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
+    lift_step(c, s, s.ndoab_lift.att, x, out, True)
+
+
+@njit(cache=True)
+def bs_lift_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
+    lift_step(c, s, s.bs_lift.att, x, out, False)
 
 
 @register
 class NdoabLift(AttitudeLaw):
     name = "ndoab-lift"
-    number = _core.LAW_NDOAB_LIFT
+    number = 7
     summary = ("height through lift: backstepping on the lift acceleration with the NDO "
                "(Eq. 15/20), alpha_c -> theta_c, Eq. 13, thrust holds airspeed")
     params = LIFT_PARAMS + ATTITUDE_PARAMS
     own_fields = ("u_c_m_s2", "u_applied_m_s2", "f0_m_s2", "alpha_c_rad")
-
-    def configure(self, p: Mapping[str, float], op: OperatingPoint, g: np.ndarray) -> None:
-        super().configure(p, op, g)
-        self.k1, self.k3 = p["LIFT_K1"], p["LIFT_K3"]
-        self.l0, self.kh, self.khd = p["LIFT_L0"], p["LIFT_KH"], p["LIFT_KHD"]
-        g[_core.G_LIFT_K1], g[_core.G_LIFT_K3] = self.k1, self.k3
-        g[_core.G_LIFT_L0], g[_core.G_LIFT_KH], g[_core.G_LIFT_KHD] = self.l0, self.kh, self.khd
+    restarts = ("ndo",)
+    step = ndoab_lift_step
 
 
 @register
-class BsLift(NdoabLift):
+class BsLift(AttitudeLaw):
     name = "bs-lift"
-    number = _core.LAW_BS_LIFT
+    number = 8
     summary = "the same height-through-lift law without the NDO (d_hat = 0)"
-    params = ()
+    reads = LIFT_PARAMS + ATTITUDE_PARAMS
+    own_fields = NdoabLift.own_fields
+    restarts = ("ndo",)
+    step = bs_lift_step

@@ -5,23 +5,44 @@ trim pitch; thrust holds airspeed (the attitude laws' airspeed loop, so a compar
     theta_c = theta_trim + Kp e_h + Ki int(e_h) + Kd (hdot_d - hdot)
 
 kept inside the angle-of-attack envelope around the measured gamma, then the shared command
-filter and Eq. 13 (step: ``autopilot.laws._core.attitude_law_step``). Gains:
+filter and Eq. 13 (the frame: ``autopilot.laws._attitude``). Gains:
 docs/paper-notes.md.
 """
 
 from __future__ import annotations
 
-from types import MappingProxyType
+from numba import njit
 
-from autopilot.laws import _core, register
-from autopilot.laws._attitude import AttitudeLaw
+from autopilot.laws import register
+from autopilot.laws._attitude import (
+    AttitudeLaw,
+    attitude_finish,
+    attitude_frame,
+    envelope_pitch,
+    speed_hold,
+)
+from autopilot.laws._shared import Rec, clip
 from autopilot.paramdef import Param
+
+
+@njit(cache=True)
+def pid_lift_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
+    st, g, att = s.pid_lift, c.pidl, s.pid_lift.att
+    fr = attitude_frame(c, att, x)
+    e_h = x.h_d_m - x.h_m
+    edot = x.hdot_d_m_s - x.hdot_m_s
+    st.i_m_s = clip(st.i_m_s + e_h * x.dt_s, -g.imax, g.imax)
+    theta_p = c.theta_d_rad + g.kp * e_h + g.ki * st.i_m_s + g.kd * edot
+    out.extra[3] = st.i_m_s
+    thrust = speed_hold(c, att, x, fr)
+    attitude_finish(c, att, x, fr, envelope_pitch(c, x, theta_p), thrust, e_h, -edot,
+                    0.5 * (e_h * e_h + edot * edot), 0.0, 0.0, 1, out)
 
 
 @register
 class PidLift(AttitudeLaw):
     name = "pid-lift"
-    number = _core.LAW_PID_LIFT
+    number = 10
     summary = "PID on height to a pitch demand (inside the AoA envelope), thrust on speed"
     params = (
         Param("PIDL_KP", "rad/m", 0.0, 1.0, 0.06, "PID-lift proportional gain, pitch per m"),
@@ -30,9 +51,5 @@ class PidLift(AttitudeLaw):
         Param("PIDL_IMAX", "m s", 0.0, 1000, 20.0, "PID-lift integrator clamp |int e_h dt|"),
     )
     own_fields = ("int_e_h_m_s",)
-    slots = MappingProxyType({"PIDL_KP": _core.G_PIDL_KP, "PIDL_KI": _core.G_PIDL_KI,
-                              "PIDL_KD": _core.G_PIDL_KD, "PIDL_IMAX": _core.G_PIDL_IMAX})
-    kp: float
-    ki: float
-    kd: float
-    imax: float
+    own_state = (("i_m_s", 0.0),)  # int e_h dt
+    step = pid_lift_step

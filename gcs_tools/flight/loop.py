@@ -23,6 +23,7 @@ import seaskim._kernels
 import seaskim.envelope
 import sitl_plant.footprint
 from autopilot.laws import _core as ctrl
+from autopilot.laws._shared import Rec
 from autopilot.reference import reference_at
 from gcs_tools.flight.metrics import lyapunov
 from seaskim._jit import cache_depends_on
@@ -46,25 +47,24 @@ STATUS_OUTCOMES = ("completed", "impact", "diverged", "envelope")
 
 
 @njit(cache=True)
-def _controller_columns(row: NDArray[np.float64], cout: NDArray[np.float64],
+def _controller_columns(row: NDArray[np.float64], out: Rec,
                         law_cols: NDArray[np.int64]) -> None:
     """The facade's step values and the law's ``Debug.extra`` (value j to column
     ``law_cols[j]``; the other law columns NaN)."""
-    row[R_RADAR_VALID] = cout[ctrl.O_RADAR_VALID]
-    row[R_HEIGHT_MODE] = cout[ctrl.O_HEIGHT_MODE]
-    row[R_ETA_EST], row[R_ETA_MEAN] = cout[ctrl.O_ETA_EST], cout[ctrl.O_ETA_MEAN]
-    row[R_HS_EST] = cout[ctrl.O_HS_EST]
+    row[R_RADAR_VALID] = 1.0 if out.radar_valid else 0.0
+    row[R_HEIGHT_MODE] = out.height_mode
+    row[R_ETA_EST], row[R_ETA_MEAN] = out.eta_est_m, out.eta_mean_m
+    row[R_HS_EST] = out.hs_est_m
     row[R_LAW:] = np.nan
-    for j in range(int(cout[ctrl.O_N_EXTRA])):
-        row[law_cols[j]] = cout[ctrl.O_EXTRA + j]
+    for j in range(out.n_extra):
+        row[law_cols[j]] = out.extra[j]
 
 
 @njit(cache=True)
 def fly_frames(P: NDArray[np.float64], pst: NDArray[np.float64], waves: NDArray[np.float64],
                airy: NDArray[np.float64], fixed: NDArray[np.float64],
                rng_sensors: np.random.Generator, rng_ins: np.random.Generator,
-               g: NDArray[np.float64], cst: NDArray[np.float64], cout: NDArray[np.float64],
-               ref_table: NDArray[np.float64], ref_h0_m: float,
+               core: NDArray[np.void], ref_table: NDArray[np.float64], ref_h0_m: float,
                n_frames: int, frame_us: int, dt_s: float, record_every: int,
                law_cols: NDArray[np.int64], rec: NDArray[np.float64]) -> tuple[int, int, int]:
     """Fly frames 0..n_frames (or to the first impact, divergence or stall); every
@@ -73,6 +73,7 @@ def fly_frames(P: NDArray[np.float64], pst: NDArray[np.float64], waves: NDArray[
 
     Returns (frames flown, plant status at the end (STATUS_OUTCOMES), rows written).
     """
+    inp, out = core[0].inp, core[0].out  # the controller's inputs and outputs
     meas = np.empty(plant.M_SIZE)
     tru = np.empty(plant.T_SIZE)
     n_rec = 0
@@ -86,9 +87,11 @@ def fly_frames(P: NDArray[np.float64], pst: NDArray[np.float64], waves: NDArray[
         t, h, hdot, v, gamma, theta, q, x, h_cal = decoded_values(
             k * frame_us, w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8])
         h_d, hdot_d, hddot_d = reference_at(ref_table, ref_h0_m, t)
-        ctrl.control_step(g, cst, t, h, hdot, v, gamma, theta, q, h_cal, h_d, hdot_d,
-                          hddot_d, dt_s, cout)
-        c0, c1 = actuator_values(cout[ctrl.O_THRUST], cout[ctrl.O_ELEVATOR])
+        inp.t_s, inp.h_m, inp.hdot_m_s, inp.v_m_s, inp.gamma_rad = t, h, hdot, v, gamma
+        inp.theta_rad, inp.q_rad_s, inp.h_cal_m = theta, q, h_cal
+        inp.h_d_m, inp.hdot_d_m_s, inp.hddot_d_m_s2, inp.dt_s = h_d, hdot_d, hddot_d, dt_s
+        ctrl.control_step(core)
+        c0, c1 = actuator_values(out.thrust_n, out.elevator_rad)
         thrust, elevator = applied_values(c0, c1)
         applied_t, applied_e = plant.plant_set_actuators(P, pst, thrust, elevator)
         if k % record_every == 0:
@@ -97,18 +100,18 @@ def fly_frames(P: NDArray[np.float64], pst: NDArray[np.float64], waves: NDArray[
             row[R_T], row[R_H], row[R_H_D] = tru[plant.T_T], tru[plant.T_H], h_d
             row[R_H_CAL], row[R_ETA], row[R_D] = (tru[plant.T_H_CAL], tru[plant.T_ETA],
                                                    tru[plant.T_D])
-            row[R_D_HAT], row[R_NDO_GAIN] = cout[ctrl.O_D_HAT], cout[ctrl.O_NDO_GAIN]
+            row[R_D_HAT], row[R_NDO_GAIN] = out.d_hat_m_s2, out.ndo_gain
             row[R_THRUST], row[R_ELEV] = applied_t, applied_e
-            row[R_THETA], row[R_THETA_D] = pst[plant.S_THETA], cout[ctrl.O_THETA_D]
+            row[R_THETA], row[R_THETA_D] = pst[plant.S_THETA], out.theta_d_rad
             row[R_Q], row[R_V] = pst[plant.S_Q], pst[plant.S_V]
             row[R_ALPHA] = pst[plant.S_THETA] - pst[plant.S_GAMMA]
             row[R_GAMMA] = pst[plant.S_GAMMA]
-            row[R_E_H], row[R_E_2U] = cout[ctrl.O_E_H], cout[ctrl.O_E_2U]
-            row[R_LYAP] = lyapunov(cout[ctrl.O_LYAP], tru[plant.T_D], cout[ctrl.O_D_HAT])
+            row[R_E_H], row[R_E_2U] = out.e_h_m, out.e_2u_m_s
+            row[R_LYAP] = lyapunov(out.lyap_ctrl, tru[plant.T_D], out.d_hat_m_s2)
             row[R_X], row[R_ETA_RADAR] = pst[plant.S_X], tru[plant.T_ETA_RADAR]
             row[R_LOAD], row[R_MASK] = tru[plant.T_LOAD], tru[plant.T_MASK]
             if row.shape[0] > R_MASK + 1:  # the controller's own columns
-                _controller_columns(row, cout, law_cols)
+                _controller_columns(row, out, law_cols)
             n_rec += 1
         status = plant.plant_status(P, pst)
         if status != 0:
