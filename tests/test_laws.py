@@ -3,28 +3,19 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable
 
 import numpy as np
 import pytest
+from numba import njit
 
 from autopilot import laws
-from autopilot.control import Command, Controller, Debug, SensorLike, Sensors
-from autopilot.laws import _core
-from autopilot.laws.base import (
-    LIMIT_PARAMS,
-    SHARED_PARAMS,
-    Law,
-    OperatingPoint,
-    channels_kernel,
-    pitch_law,
-    sat_elevator,
-    sat_thrust,
-)
+from autopilot.control import Command, Controller, Sensors
+from autopilot.laws import _core, layout
+from autopilot.laws.base import LIMIT_PARAMS, SHARED_PARAMS, Law
 from autopilot.paramdef import Param
 from autopilot.params import CONTROLLERS, PAPER_CONTROLLERS, TABLE, ParamSet, for_paper
 from autopilot.reference import RefPoint
-from seaskim.airframe import AirframeParams
 
 
 def test_registry_orders_the_laws_by_their_ctrl_type_number() -> None:
@@ -52,59 +43,92 @@ def test_the_table_collects_every_law_row_once_in_order() -> None:
 
 
 def test_a_second_law_with_a_taken_name_is_refused() -> None:
-    class Twin(Law):
-        name, number, summary = "ndoab", 99, "a copy"
-
-        def update(self, s: SensorLike, h_m: float, hdot_m_s: float, radar_valid: bool,
-                   ref: RefPoint, dt_s: float) -> tuple[Command, Debug]:
-            raise NotImplementedError
-
-    with pytest.raises(ValueError, match="two control laws"):
-        laws.register(Twin)
+    with pytest.raises(laws.LawError, match="two control laws"):
+        laws.register(_law("ndoab", 99))
 
 
-class _PitchHold(Law):
-    """A law of another structure (as issue 11's lift laws): it reads an extra sensor field,
-    commands a pitch through the shared Eq. 13 and reports its own debug values."""
-
-    name, number, summary = "pitch-hold", 99, "test only: hold a commanded pitch"
-    params = (Param("PH_THETA", "deg", -10.0, 10.0, 6.0, "commanded pitch"),)
-    debug_fields = ("theta_c_rad", "h_cal_m")
-    theta: float
-
-    def configure(self, p: Mapping[str, float], op: OperatingPoint, g: np.ndarray) -> None:
-        super().configure(p, op, g)
-        self.a2, self.a4 = p["BS_A2"], p["BS_A4"]
-
-    def update(self, s: SensorLike, h_m: float, hdot_m_s: float, radar_valid: bool,
-               ref: RefPoint, dt_s: float) -> tuple[Command, Debug]:
-        _, _, f_th, g_th = channels_kernel(s.v_m_s, s.gamma_rad, s.theta_rad, s.q_rad_s,
-                                           self.model.kernel_constants)
-        theta_c = math.radians(self.theta)
-        elevator, e_th, e_2d = pitch_law(f_th, g_th, theta_c, s.theta_rad, s.q_rad_s, self.a2,
-                                         self.a4, 0.0, 0.0)
-        limits = self.op.limits
-        h_cal = float(getattr(s, "h_cal_m", math.nan))
-        return Command(sat_thrust(self.op.thrust_trim_n, limits.thrust_min_n,
-                                  limits.thrust_max_n),
-                       sat_elevator(elevator, limits.elevator_max_rad)), Debug(
-            ref.h_m, ref.hdot_m_s, theta_c, ref.h_m - h_m, 0.0, e_th, e_2d, 0.0, 0.0, 0.0,
-            self.op.thrust_trim_n, elevator, False, radar_valid, (theta_c, h_cal))
+@njit(cache=False)
+def _hold_step(c: object, s: object, x: object, out: object) -> None:  # pragma: no cover
+    pass
 
 
-def test_a_law_of_another_structure_fits_the_interface_with_its_own_debug_fields() -> None:
-    """Given a law written against Law alone (not registered: the table stays the paper's),
-    when configured like the facade does and updated, then it uses the shared parts (the
-    compiled ones, called from Python), its parameter row becomes an attribute and
-    Debug.extra carries its declared fields."""
-    ctrl = Controller(ParamSet(for_paper("ndoab")))
-    law = _PitchHold(AirframeParams())
-    values = dict(ctrl.params) | {"PH_THETA": 6.0}
-    law.configure(values, ctrl.law.op, np.full(_core.N_G, math.nan))
-    assert law.theta == 6.0
-    cmd, dbg = law.update(Sensors(0.0, 50.0, 0.0, 25.0, 0.0, 0.07, 0.0), 50.0, 0.0, True,
-                          RefPoint(50.0, 0.0, 0.0), 0.01)
-    assert dict(zip(law.debug_fields, dbg.extra, strict=True))["theta_c_rad"] == math.radians(6)
-    assert math.isnan(dbg.extra[1])  # Sensors has no h_cal_m; the wire's DecodedSensors has
-    assert cmd.elevator_rad < 0.0  # pitch up from 4 deg to 6 deg: trailing edge up
-    assert ctrl.debug_fields == ()  # the paper's laws add none
+def _law(name: str, number: int | None, **kw: object) -> type[Law]:
+    """A law class declared as a module would (not registered)."""
+    attrs: dict[str, object] = {"name": name, "number": number, "summary": "test only",
+                                "step": _hold_step, **kw}
+    return type(f"Law_{name}", (Law,), attrs)
+
+
+def test_the_registry_gives_undeclared_numbers_after_the_declared_ones_by_name() -> None:
+    builtin = list(laws.LAWS.values())
+    n = len(builtin)
+    b, a = _law("zz-b", None), _law("zz-a", None)
+    try:
+        ordered = laws._numbered([*builtin, b, a])
+        assert [c.name for c in ordered[n:]] == ["zz-a", "zz-b"]
+        assert (a.number, b.number) == (n, n + 1)
+    finally:
+        a.number = b.number = None
+
+
+@pytest.mark.parametrize("bad, why", [
+    (lambda: _law("gap", 40), "without a gap"),
+    (lambda: _law("twin-number", 3), "both declare CTRL_TYPE 3"),
+])
+def test_numbers_that_clash_or_leave_a_gap_are_refused(bad: Callable[[], type[Law]],
+                                                       why: str) -> None:
+    with pytest.raises(laws.LawError, match=why):
+        laws._numbered([*laws.LAWS.values(), bad()])
+
+
+@pytest.mark.parametrize("bad, why", [
+    (lambda: _law("plain", 11, step=lambda c, s, x, out: None), "must be an @njit"),
+    (lambda: _law("chatty", 11, debug_fields=tuple(f"v{i}" for i in range(9))),
+     "at most 8 debug fields"),
+    (lambda: _law("sea", 11, state=(("i", 0.0),)), "state name 'sea' is taken"),
+    (lambda: _law("tecs2", 11, params=(Param("TECS_NEW", "", 0, 1, 0.5, "clash"),)),
+     "group 'tecs' of tecs"),
+    (lambda: _law("reader", 11, reads=(Param("NOPE_K", "", 0, 1, 0.5, "nobody's"),)),
+     r"reads \['NOPE_K'\], which no registered law declares"),
+    (lambda: _law("dup-state", 11, state=(("i", 0.0), ("i", 1.0))), "declared twice"),
+])
+def test_a_law_whose_layout_clashes_or_is_missing_is_refused(bad: Callable[[], type[Law]],
+                                                            why: str) -> None:
+    """The registry's checks (autopilot.laws._check): each refusal names the law and why."""
+    cls = bad()
+    with pytest.raises(laws.LawError, match=why) as e:
+        laws._check([*laws.LAWS.values(), cls])
+    assert repr(cls.name) in str(e.value)
+
+
+def test_every_law_reads_records_made_from_its_declarations() -> None:
+    """The composed records hold each law's gains (from its rows, degrees in radians) and
+    its state (from its declaration), and the controller writes the parameter values there."""
+    ctrl = Controller(ParamSet(for_paper("tecs") | {"TECS_TCONST": 1.25, "ATT_AMIN": -4.0}))
+    c, st = ctrl.core()["c"][0], ctrl.core()["s"][0]
+    assert c["tecs"]["tconst"] == 1.25
+    assert c["att"]["amin_rad"] == math.radians(-4.0)
+    assert c["law"] == laws.LAWS["tecs"].number
+    assert set(st["tecs"].dtype.names) == {"att", "i_thr_m2_s3", "i_pitch_m2_s2"}
+    assert st["tecs"]["att"]["thrust_prev_on"] == np.False_
+    for cls in laws.LAWS.values():
+        for row in cls.rows():
+            group, field = layout.gain_field(row)
+            assert field in c[group].dtype.names, (cls.name, row.name)
+        if cls.state:
+            assert tuple(st[cls.key()].dtype.names) == tuple(n for n, _ in cls.state)
+    assert _core.OUT.names[:2] == Command._fields
+
+
+def test_a_reset_restores_the_declared_initial_values_and_keeps_the_counters() -> None:
+    ctrl = Controller(ParamSet(for_paper("pid")))
+    for k in range(3):
+        ctrl.update(Sensors(k * 0.01, math.nan if k == 0 else 48.0, 0.0, 25.0, 0.0, 0.07, 0.0),
+                    RefPoint(50.0, 0.0, 0.0), 0.01)
+    st = ctrl.core()["s"]
+    assert st["pid"]["i_m_s"][0] != 0.0 and st["radar"]["has"][0]
+    ctrl.reset()
+    assert st["pid"]["i_m_s"][0] == 0.0 and not st["radar"]["has"][0]
+    assert math.isnan(st["radar"]["h_m"][0])
+    assert ctrl.radar.counts() == {"invalid_frames": 1, "no_sample_frames": 1}
+    assert st["created"][0][laws.LAWS["pid"].number] == 1  # selected before: no re-entry
