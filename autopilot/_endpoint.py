@@ -52,12 +52,25 @@ N_DECODED = 9
 C_OUT_OF_RANGE = _codec.N_COUNTS
 """The count after the codec's C_* ones in :func:`decode_sensors_into`: values out of range."""
 N_COUNTS = _codec.N_COUNTS + 1
-# the endpoint's state (int64), E_*
-E_LAST, E_SESSION, E_FRAME_US, E_STALE_US, E_SEQ, E_LEN = range(6)
-"""Last stamp stepped (us, -1: none), session, frame period (us), the late-copy window (us),
-the reply's sequence number and the length of the reply in the buffer."""
-E_STEPS, E_DUPLICATES, E_RESETS, E_STALE, E_GAPS = range(6, 11)
-N_EP = 11
+ENDPOINT = np.dtype([
+    ("last_us", np.int64),  # last stamp stepped (-1: none)
+    ("session", np.int64),  # the plant's session id of the last frame (-1: none)
+    ("frame_us", np.int64),  # frame period
+    ("stale_us", np.int64),  # the late-copy window
+    ("seq", np.int64),  # the reply's sequence number
+    ("len", np.int64),  # the length of the reply in the buffer
+    ("steps", np.int64), ("duplicates", np.int64), ("resets", np.int64),  # counts
+    ("stale", np.int64), ("gaps", np.int64)])
+"""The endpoint's state: what the lockstep rules remember and count (one-element array)."""
+
+
+def new_endpoint(frame_us: int, stale_us: int) -> NDArray[np.void]:
+    """A fresh endpoint state: nothing stepped yet."""
+    ep = np.zeros(1, ENDPOINT)
+    ep["last_us"] = ep["session"] = -1
+    ep["frame_us"], ep["stale_us"] = frame_us, stale_us
+    return ep
+
 
 ACT_DROP, ACT_DUPLICATE, ACT_STALE, ACT_STEP, ACT_RESET, ACT_STEPPED = range(6)
 """What :func:`on_frame` did or asks for: nothing to answer (dropped), answer the cached
@@ -96,50 +109,53 @@ def decode_sensors_into(data: bytes, accept_sysid: int, key: NDArray[np.uint8],
 
 
 @njit(cache=True)
-def lockstep_rule(ep: NDArray[np.int64], stamp: int, session: int) -> int:
-    """A decoded frame's ``stamp`` and ``session`` against the endpoint's state ``ep``
-    (E_*; see module doc): ACT_DUPLICATE, ACT_STALE, ACT_STEP or ACT_RESET, each counted."""
+def lockstep_rule(state: NDArray[np.void], stamp: int, session: int) -> int:
+    """A decoded frame's ``stamp`` and ``session`` against the endpoint's state (an
+    :data:`ENDPOINT` array; see module doc): ACT_DUPLICATE, ACT_STALE, ACT_STEP or ACT_RESET,
+    each counted."""
+    ep = state[0]
     reset = False
-    if session != ep[E_SESSION] and ep[E_LAST] >= 0:
-        ep[E_RESETS] += 1  # the plant announced a new simulation
+    if session != ep.session and ep.last_us >= 0:
+        ep.resets += 1  # the plant announced a new simulation
         reset = True
-        ep[E_LAST] = -1
-    ep[E_SESSION] = session
-    if stamp == ep[E_LAST]:
-        ep[E_DUPLICATES] += 1
+        ep.last_us = -1
+    ep.session = session
+    if stamp == ep.last_us:
+        ep.duplicates += 1
         return ACT_DUPLICATE
-    if stamp < ep[E_LAST]:
-        if ep[E_LAST] - stamp <= ep[E_STALE_US]:
-            ep[E_STALE] += 1  # a late (reordered) copy of an answered frame
+    if stamp < ep.last_us:
+        if ep.last_us - stamp <= ep.stale_us:
+            ep.stale += 1  # a late (reordered) copy of an answered frame
             return ACT_STALE
-        ep[E_RESETS] += 1  # time went far backwards: a new simulation
+        ep.resets += 1  # time went far backwards: a new simulation
         reset = True
-    elif ep[E_LAST] >= 0 and stamp != ep[E_LAST] + ep[E_FRAME_US]:
-        ep[E_GAPS] += 1
-    ep[E_LAST] = stamp
+    elif ep.last_us >= 0 and stamp != ep.last_us + ep.frame_us:
+        ep.gaps += 1
+    ep.last_us = stamp
     return ACT_RESET if reset else ACT_STEP
 
 
 @njit(cache=True)
 def on_frame(data: bytes, sysid: int, compid: int, key: NDArray[np.uint8],
              streams: NDArray[np.int64], sig: NDArray[np.int64], counts: NDArray[np.int64],
-             values: NDArray[np.float64], ep: NDArray[np.int64], fast: bool, dt_s: float,
+             values: NDArray[np.float64], state: NDArray[np.void], fast: bool, dt_s: float,
              core: NDArray[np.void], ref_table: NDArray[np.float64], ref_initial_h_m: float,
              decoded: NDArray[np.float64], row: NDArray[np.float64],
              law_slots: NDArray[np.int64], reply: NDArray[np.uint8]) -> tuple[int, int]:
     """One sensor datagram (see module doc): (ACT_*, how many drops were counted). With
-    ``fast`` a frame to step is stepped here (ACT_STEPPED: ``ep[E_LEN]`` reply bytes in
+    ``fast`` a frame to step is stepped here (ACT_STEPPED: ``state[0].len`` reply bytes in
     ``reply``); without, or after a reset, the caller steps (:func:`step_reply`)."""
     verdict, stamp, session, dropped = decode_sensors_into(data, sysid, key, streams, counts,
                                                            values)
     if verdict != _codec.SENSOR_OK:
         return ACT_DROP, dropped
-    action = lockstep_rule(ep, stamp, session)
+    action = lockstep_rule(state, stamp, session)
     if action == ACT_STEP and fast:
-        ep[E_LEN] = step_reply(values, dt_s, core, ref_table, ref_initial_h_m, decoded, row,
-                               law_slots, reply, ep[E_SEQ], sysid, compid, key, sig)
-        ep[E_SEQ] = (ep[E_SEQ] + 1) & 0xFF
-        ep[E_STEPS] += 1
+        ep = state[0]
+        ep.len = step_reply(values, dt_s, core, ref_table, ref_initial_h_m, decoded, row,
+                            law_slots, reply, ep.seq, sysid, compid, key, sig)
+        ep.seq = (ep.seq + 1) & 0xFF
+        ep.steps += 1
         return ACT_STEPPED, dropped
     return action, dropped
 

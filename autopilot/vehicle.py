@@ -253,10 +253,7 @@ class PlantLinkEndpoint:
         self._stats = PlantLinkStats()
         self.stepped = False
         """Whether the last :meth:`on_datagram` stepped the vehicle (a new frame)."""
-        self._ep = np.zeros(_endpoint.N_EP, np.int64)
-        self._ep[_endpoint.E_LAST] = self._ep[_endpoint.E_SESSION] = -1
-        self._ep[_endpoint.E_FRAME_US] = frame_us
-        self._ep[_endpoint.E_STALE_US] = STALE_WINDOW_FRAMES * frame_us
+        self._ep = _endpoint.new_endpoint(frame_us, STALE_WINDOW_FRAMES * frame_us)
         self._reply = b""
         self._counts = np.zeros(_endpoint.N_COUNTS, np.int64)  # since the start
         self._values = np.full(_endpoint.N_VALUES, math.nan)
@@ -272,10 +269,10 @@ class PlantLinkEndpoint:
     @property
     def stats(self) -> PlantLinkStats:
         """What the endpoint did so far (read off the compiled call's counts)."""
-        st, ep = self._stats, self._ep.tolist()
-        st.steps, st.duplicates, st.resets = (ep[_endpoint.E_STEPS], ep[_endpoint.E_DUPLICATES],
-                                              ep[_endpoint.E_RESETS])
-        st.stale, st.gaps = ep[_endpoint.E_STALE], ep[_endpoint.E_GAPS]
+        st, ep = self._stats, self._ep[0]
+        st.steps, st.duplicates, st.resets = int(ep["steps"]), int(ep["duplicates"]), int(
+            ep["resets"])
+        st.stale, st.gaps = int(ep["stale"]), int(ep["gaps"])
         self._sync_counters()
         return st
 
@@ -304,16 +301,16 @@ class PlantLinkEndpoint:
             if action == _RESET:
                 v.reset()
             ep = self._ep
-            ep[_endpoint.E_LEN] = v.step_wire(self._values, out, int(ep[_endpoint.E_SEQ]),
-                                              self.sysid, self.compid, self._key, self._sig)
-            ep[_endpoint.E_SEQ] = (ep[_endpoint.E_SEQ] + 1) & 0xFF
-            ep[_endpoint.E_STEPS] += 1
+            ep["len"] = v.step_wire(self._values, out, int(ep["seq"][0]), self.sysid,
+                                    self.compid, self._key, self._sig)
+            ep["seq"] = (ep["seq"] + 1) & 0xFF
+            ep["steps"] += 1
         else:
             return None  # dropped, or a late copy
-        self._reply = out[:self._ep[_endpoint.E_LEN]].tobytes()
+        self._reply = out[:int(self._ep["len"][0])].tobytes()
         self.stepped = True
         return self._reply
 
     @property
     def last_stamp_us(self) -> int:
-        return int(self._ep[_endpoint.E_LAST])
+        return int(self._ep["last_us"][0])

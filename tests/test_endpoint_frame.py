@@ -22,10 +22,7 @@ KEY = bytes(range(32))
 
 
 def _rule_state() -> np.ndarray:
-    ep = np.zeros(_endpoint.N_EP, np.int64)
-    ep[_endpoint.E_LAST] = ep[_endpoint.E_SESSION] = -1
-    ep[_endpoint.E_FRAME_US], ep[_endpoint.E_STALE_US] = FRAME_US, 50 * FRAME_US
-    return ep
+    return _endpoint.new_endpoint(FRAME_US, 50 * FRAME_US)
 
 
 def test_the_lockstep_rule_verdicts_and_counts() -> None:
@@ -39,10 +36,9 @@ def test_the_lockstep_rule_verdicts_and_counts() -> None:
     assert rule(ep, 0, 4) == _endpoint.ACT_RESET  # a new session
     assert rule(ep, 100 * FRAME_US, 4) == _endpoint.ACT_STEP
     assert rule(ep, 0, 4) == _endpoint.ACT_RESET  # far in the past: a new simulation
-    counts = {name: int(ep[getattr(_endpoint, f"E_{name.upper()}")])
-              for name in ("duplicates", "stale", "gaps", "resets")}
+    counts = {name: int(ep[name][0]) for name in ("duplicates", "stale", "gaps", "resets")}
     assert counts == {"duplicates": 1, "stale": 1, "gaps": 2, "resets": 2}
-    assert ep[_endpoint.E_LAST] == 0 and ep[_endpoint.E_SESSION] == 4
+    assert ep["last_us"][0] == 0 and ep["session"][0] == 4
 
 
 def _same(a: tuple[object, ...], b: tuple[object, ...]) -> bool:

@@ -126,7 +126,7 @@ def _check(ordered: list[type[Law]]) -> None:
 
 def _discover() -> Mapping[str, type[Law]]:
     for info in pkgutil.iter_modules(__path__):
-        if info.name not in ("base", "layout") and not info.name.startswith("_"):
+        if info.name not in ("base", "kit", "layout") and not info.name.startswith("_"):
             importlib.import_module(f"{__name__}.{info.name}")
     _load_plugins()
     ordered = _numbered(list(_REGISTRY.values()))
