@@ -158,3 +158,9 @@ def test_gcs_sim_flies_the_installed_law_and_takes_its_parameters_in_flight(
     assert len(pd) > 4000 and time.monotonic() > set_at
     assert (pd[:100] != 0.0).any()  # the law's term before the change
     assert (pd[-100:] == 0.0).all()  # and exactly 0 once its gains were set to 0
+
+
+def test_the_docs_page_shows_the_example_whole() -> None:
+    page = (ROOT / "docs/adding-a-law.md").read_text()
+    example = (ROOT / "docs/examples/example_law.py").read_text().rstrip()
+    assert f"```python\n{example}\n```" in page
