@@ -29,8 +29,8 @@ from autopilot.laws._shared import (
     airframe,
     clip,
     pitch_law,
-    sat_elevator,
     sat_thrust,
+    write_out,
 )
 from autopilot.laws.base import Law
 from autopilot.laws.layout import StateDecl
@@ -189,22 +189,9 @@ def attitude_finish(c: Rec, att: Rec, x: Rec, fr: AttitudeFrame, theta_c: float,
     applied = sat_thrust(thrust_n, c.thr_min_n, c.thr_max_n)
     att.thrust_prev_n = applied
     att.thrust_prev_on = True
-    out.thrust_n = applied
-    out.elevator_rad = sat_elevator(elevator, c.elev_max_rad)
-    out.h_d_m = x.h_d_m
-    out.hdot_d_m_s = x.hdot_d_m_s
-    out.theta_d_rad = theta_f
-    out.e_h_m = e_h
-    out.e_2u_m_s = e_2u
-    out.e_th_rad = e_th
-    out.e_2d_rad_s = e_2d
-    out.d_hat_m_s2 = d_hat
-    out.ndo_gain = gain
-    out.lyap_ctrl = lyap
-    out.thrust_unsat_n = thrust_n
-    out.elevator_unsat_rad = elevator
+    write_out(c, x, out, thrust_n, applied, elevator, theta_f, e_h, e_2u, e_th, e_2d, d_hat,
+              gain, lyap)
     out.singular = False
-    out.radar_valid = x.valid
     out.n_extra = 3 + n_own
     out.extra[0] = theta_c
     out.extra[1] = theta_f

@@ -119,6 +119,29 @@ def airframe(c: Rec) -> tuple[float, float, float, float, float, float, float, f
     return (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11])
 
 
+@njit(cache=True)
+def write_out(c: Rec, x: Rec, out: Rec, thrust_n: float, applied_n: float, elevator_rad: float,
+              theta_d_rad: float, e_h: float, e_2u: float, e_th: float, e_2d: float,
+              d_hat: float, gain: float, lyap: float) -> None:
+    """The command (the applied thrust, the elevator saturated) and the debug record's
+    shared fields (the caller sets ``singular`` and the law's ``extra``)."""
+    out.thrust_n = applied_n
+    out.elevator_rad = sat_elevator(elevator_rad, c.elev_max_rad)
+    out.h_d_m = x.h_d_m
+    out.hdot_d_m_s = x.hdot_d_m_s
+    out.theta_d_rad = theta_d_rad
+    out.e_h_m = e_h
+    out.e_2u_m_s = e_2u
+    out.e_th_rad = e_th
+    out.e_2d_rad_s = e_2d
+    out.d_hat_m_s2 = d_hat
+    out.ndo_gain = gain
+    out.lyap_ctrl = lyap
+    out.thrust_unsat_n = thrust_n
+    out.elevator_unsat_rad = elevator_rad
+    out.radar_valid = x.valid
+
+
 # ---- shared state: radar hold, NDO, sea estimator ---------------------------------------
 @njit(cache=True)
 def radar_hold(s: Rec, t_s: float, h_d_m: float, hdot_d_m_s: float) -> tuple[float, float]:

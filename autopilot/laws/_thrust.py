@@ -17,7 +17,7 @@ from collections import namedtuple
 from numba import njit
 
 from autopilot.laws import _shared
-from autopilot.laws._shared import Rec, airframe, pitch_law, sat_elevator, sat_thrust
+from autopilot.laws._shared import Rec, airframe, pitch_law, sat_thrust, write_out
 from seaskim import _kernels
 from seaskim._jit import cache_depends_on
 from seaskim._kernels import channels
@@ -59,20 +59,7 @@ def thrust_finish(c: Rec, x: Rec, fr: ThrustFrame, thrust_n: float, applied_n: f
     theta_d = c.theta_d_rad
     elevator, e_th, e_2d = pitch_law(fr.f_th, fr.g_th, theta_d, x.theta_rad, x.q_rad_s,
                                      c.bs.a2, c.bs.a4, 0.0, 0.0)
-    out.thrust_n = applied_n
-    out.elevator_rad = sat_elevator(elevator, c.elev_max_rad)
-    out.h_d_m = x.h_d_m
-    out.hdot_d_m_s = x.hdot_d_m_s
-    out.theta_d_rad = theta_d
-    out.e_h_m = fr.e_h
-    out.e_2u_m_s = fr.e_2u
-    out.e_th_rad = e_th
-    out.e_2d_rad_s = e_2d
-    out.d_hat_m_s2 = d_hat
-    out.ndo_gain = gain
-    out.lyap_ctrl = 0.5 * (fr.e_h * fr.e_h + fr.e_2u * fr.e_2u)
-    out.thrust_unsat_n = thrust_n
-    out.elevator_unsat_rad = elevator
+    write_out(c, x, out, thrust_n, applied_n, elevator, theta_d, fr.e_h, fr.e_2u, e_th, e_2d,
+              d_hat, gain, 0.5 * (fr.e_h * fr.e_h + fr.e_2u * fr.e_2u))
     out.singular = fr.singular
-    out.radar_valid = x.valid
     out.n_extra = 0
