@@ -205,16 +205,24 @@ def main() -> None:
     ap.add_argument("--only", default="", help="only the cases whose name contains this")
     ap.add_argument("--no-sim", action="store_true", help="skip the two-process flights")
     ap.add_argument("--json", type=Path, default=None, help="write both sides' hashes here")
+    ap.add_argument("--ref-hashes", type=Path, default=None, metavar="FILE",
+                    help="take the reference's hashes from an earlier --json FILE instead of "
+                         "flying --ref again (quicker while iterating)")
     args = ap.parse_args()
-    with tempfile.TemporaryDirectory() as tmp:
-        ref = Path(tmp) / "ref"
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(ref),
-                        args.ref], check=True)
-        try:
-            before = run_tree(ref, args.only, not args.no_sim)
-        finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(ref)],
-                           check=False)
+    if args.ref_hashes is not None:
+        saved = json.loads(args.ref_hashes.read_text())["ref"]
+        before = {k: v for k, v in saved.items() if args.only in k
+                  and (not args.no_sim or k not in SIM_CASES)}
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            ref = Path(tmp) / "ref"
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q",
+                            str(ref), args.ref], check=True)
+            try:
+                before = run_tree(ref, args.only, not args.no_sim)
+            finally:
+                subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
+                                str(ref)], check=False)
     after = run_tree(ROOT, args.only, not args.no_sim)
     if args.json is not None:
         args.json.write_text(json.dumps({"ref": before, "tree": after}, indent=1))
