@@ -9,27 +9,37 @@ them in a loop on the very arrays :meth:`sitl_plant.plant.Plant.core_arrays` ret
   (``WaveField.elevation``/``at`` call it); :func:`wave_points` the same over many points;
 - :func:`radar_reading` Eq. 8 and the radar's errors (``rng_sensors``);
 - :func:`plant_init` frame 0 (``Plant.reset``); :func:`plant_measure` (``Plant.measure``:
-  radar with latency as a ring buffer in ``st``, INS errors with ``rng_ins``);
+  radar with latency as a ring buffer, INS errors with ``rng_ins``);
   :func:`plant_set_actuators`; :func:`plant_advance` (RK4 frame, the surface under the
   aircraft, envelope step, INS bias drift); :func:`plant_truth`; :func:`plant_status`
   (0 flying, 1 impact, 2 diverged, 3 envelope stall, checked in that order) and its parts
   :func:`impacted`, :func:`diverged`, :func:`stalled`.
 
-Signatures (all arrays float64, C-contiguous)::
+Signatures (``cfg``, ``st``, ``m``, ``t``: 1-element record arrays; the others float64,
+C-contiguous)::
 
-    plant_init(P, st, waves, airy, fixed) -> None
-    plant_measure(P, st, rng_sensors, rng_ins, out9) -> None      # out9[M_*]
-    plant_set_actuators(P, st, thrust_n, elevator_rad) -> (thrust_n, elevator_rad) applied
-    plant_advance(P, st, waves, airy, fixed, rng_ins) -> None
-    plant_truth(P, st, out12) -> None                              # out12[T_*]
-    plant_status(P, st) -> int
+    plant_init(cfg, st, waves, airy, fixed) -> None
+    plant_measure(cfg, st, ring, rng_sensors, rng_ins, m) -> None   # m[0]: a MEASUREMENT
+    plant_set_actuators(cfg, st, thrust_n, elevator_rad) -> (thrust_n, elevator_rad) applied
+    plant_advance(cfg, st, waves, airy, fixed, rng_ins) -> None
+    plant_truth(cfg, st, t) -> None                                   # t[0]: a TRUTH
+    plant_status(st) -> int
     wave_point(waves, kappa, t_s, x_m, xdot_m_s, xddot_m_s2) -> (eta, eta_dot, eta_ddot)
 
-- ``P`` (``P_SIZE``): the configuration, indices ``P_*`` below (built by ``Plant``);
-- ``st`` (``S_RING + 2 (latency + 1)``): the state, indices ``S_*``: the state vector
-  ``S_X..S_Q`` (spec section 1), the held actuators, the frame number, the surface under the
-  aircraft and the one the radar sees, load factor and envelope timers, the INS bias, the
-  radar's ring buffer;
+Named records (numba record dtypes, ``seaskim.layout``), each written once:
+
+- ``cfg`` (:data:`CONFIG`): the configuration (built by ``Plant`` from its ``PlantConfig``):
+  the airframe constants tuple of seaskim._kernels, the rates, the actuator limits, the
+  radar's, the INS's and the envelope's settings as their dataclasses declare them
+  (``c.radar.noise_std_m``) with what is derived from them, the encounter, the initial
+  condition and the trim;
+- ``st`` (:data:`STATE`): the state: the state vector of spec section 1 (the fields of
+  ``seaskim.airframe.State``), the held actuators, the frame number, the surface under the
+  aircraft and the one the radar sees, load factor and envelope timers, the INS bias and the
+  radar ring's counters;
+- ``ring`` (:data:`RADAR_READING`, latency + 1 of them): the radar's latency ring buffer;
+- ``m`` (``readings.MEASUREMENT``) and ``t`` (``readings.TRUTH``): the fields of
+  ``Measurement`` and ``Truth``;
 - ``waves`` (5, N): rows ``W_A`` amplitude (m), ``W_OMEGA`` (rad/s), ``W_PHASE`` (rad),
   ``W_K`` wavenumber w^2/g (rad/m), ``W_KK`` kappa k (``WaveField.components``);
 - ``airy``: ``footprint.airy_table`` (a dummy (2, 4) table for a point radar);
@@ -61,6 +71,7 @@ import math
 import numpy as np
 from numba import njit, types
 from numba.experimental import structref
+from numba.np.unsafe.ndarray import to_fixed_tuple
 from numpy.typing import NDArray
 
 import seaskim._kernels
@@ -68,59 +79,70 @@ import seaskim.envelope
 import sitl_plant.footprint
 from seaskim._jit import cache_depends_on
 from seaskim._kernels import derivative, hypot, lift_drag, rk4
-from seaskim.envelope import excursion_mask, stall_step
+from seaskim.airframe import AirframeParams, State, Trim
+from seaskim.envelope import EnvelopeLimits, excursion_mask, stall_step
+from seaskim.layout import Record, Records, record_dtype, record_fields
+from sitl_plant.altimeter import AltimeterParams
 from sitl_plant.footprint import surface_kernel
+from sitl_plant.ins import InsParams
 
 cache_depends_on(__file__, seaskim._kernels.__file__, seaskim.envelope.__file__,
                  sitl_plant.footprint.__file__)
 
-# --- P: the configuration -------------------------------------------------------------------
-P_K = 0  # P[0:12]: the airframe constants tuple of seaskim._kernels (its docstring)
-P_NSUB = 12  # RK4 sub-steps per frame
-P_SUB_DT = 13  # s, one sub-step
-P_FRAME_DT = 14  # s, one frame (1 / sensor rate)
-P_WEIGHT = 15  # N, m g
-P_T_MIN, P_T_MAX, P_DE_MAX = 16, 17, 18  # N, N, rad: actuator limits
-P_R_IDEAL = 19  # 1: the ideal radar (Eq. 8 and the range limit only)
-P_R_NOISE, P_R_RATE_NOISE, P_R_BIAS, P_R_DROPOUT, P_R_RANGE = 20, 21, 22, 23, 24
-P_R_LATENCY = 25  # frames
-P_BEAM = 26  # 1: footprint radar (beam > 0)
-P_TAN_HALF, P_R_MAX = 27, 28  # tan(beam / 2); footprint radius at the maximum range (m)
-P_I_IDEAL, P_I_H_NOISE, P_I_VZ_NOISE, P_I_DRIFT = 29, 30, 31, 32  # INS (sitl_plant/ins.py)
-P_SQRT_DT = 33  # sqrt(frame dt), the bias random walk's step
-P_A_MIN, P_A_MAX, P_V_MIN, P_V_MAX, P_L_MIN, P_L_MAX = 34, 35, 36, 37, 38, 39  # envelope
-P_HOLD = 40  # stall_hold_s / frame dt
-P_FIXED = 41  # 1: fixed-point encounter (the wave from ``fixed``)
-P_KAPPA = 42  # +1 head, -1 following, 0 fixed
-P_V0, P_H0, P_SURFACE = 43, 44, 45  # cruise speed, initial height, 1: above the surface
-P_THETA0, P_T0, P_DE0 = 46, 47, 48  # trim pitch, thrust, elevator
-P_SIZE = 49
+N_K = len(AirframeParams().kernel_constants)
+"""Length of seaskim._kernels's airframe constants tuple ``k``."""
+
+# --- cfg: the configuration -----------------------------------------------------------------
+CONFIG = np.dtype([
+    ("airframe_k", np.float64, (N_K,)),  # AirframeParams.kernel_constants (seaskim._kernels)
+    ("substeps", np.int64),  # RK4 sub-steps per frame
+    ("sub_dt_s", np.float64),  # one sub-step
+    ("frame_dt_s", np.float64),  # one frame (1 / sensor rate)
+    ("weight_n", np.float64),  # m g
+    ("thrust_min_n", np.float64), ("thrust_max_n", np.float64),  # actuator limits
+    ("elevator_max_rad", np.float64),
+    ("radar", record_dtype(AltimeterParams)),  # as configured
+    ("radar_ideal", np.bool_),  # Eq. 8 and the range limit only
+    ("latency_frames", np.int64),  # the radar's latency
+    ("footprint", np.bool_),  # beam > 0: the radar sees the footprint's mean surface
+    ("tan_half_beam", np.float64),  # tan(beam / 2)
+    ("footprint_r_max_m", np.float64),  # the footprint's radius at the maximum range
+    ("ins", record_dtype(InsParams)),  # as configured (sitl_plant/ins.py)
+    ("ins_ideal", np.bool_),
+    ("sqrt_frame_dt", np.float64),  # sqrt(s): the INS bias random walk's step
+    ("envelope", record_dtype(EnvelopeLimits)),  # as configured
+    ("stall_hold_frames", np.float64),  # envelope.stall_hold_s / frame_dt_s
+    ("fixed_encounter", np.bool_),  # the fixed point: a point radar's wave from ``fixed``
+    ("kappa", np.float64),  # +1 head, -1 following, 0 fixed
+    ("cruise_speed_m_s", np.float64), ("initial_height_m", np.float64),
+    ("above_surface", np.bool_),  # the initial height is above the local surface (not msl)
+    ("trim", record_dtype(Trim)),  # level flight at the cruise speed (theta = alpha)
+], align=True)
 
 # --- st: the state --------------------------------------------------------------------------
-S_X, S_H, S_V, S_GAMMA, S_THETA, S_Q = 0, 1, 2, 3, 4, 5  # State (spec section 1)
-S_THRUST, S_ELEV = 6, 7  # the held actuators (N, rad)
-S_FRAME = 8
-S_ETA, S_ETA_DOT, S_ETA_DDOT = 9, 10, 11  # the point surface under the aircraft
-S_RETA, S_RETA_DOT, S_RETA_DDOT = 12, 13, 14  # the surface the radar sees
-S_LOAD, S_MASK = 15, 16  # load factor, excursion bits of this frame
-S_STALL_FRAMES, S_EXCURSION_FRAMES, S_STALLED = 17, 18, 19
-S_INS_BIAS = 20  # m
-S_MEASURED = 21  # frame of the last radar reading put in the ring (-1: none)
-S_RING_N, S_RING_HEAD = 22, 23  # readings in the ring, next slot
-S_RING = 24  # (h, hdot) pairs, latency + 1 of them
+STATE = np.dtype([
+    *record_fields(State),  # the state vector (spec section 1), integrated by RK4
+    ("thrust_n", np.float64), ("elevator_rad", np.float64),  # the held actuators
+    ("frame", np.int64),
+    ("eta_m", np.float64), ("eta_dot_m_s", np.float64),  # the point surface under the
+    ("eta_ddot_m_s2", np.float64),  # aircraft
+    ("radar_eta_m", np.float64), ("radar_eta_dot_m_s", np.float64),  # the surface the
+    ("radar_eta_ddot_m_s2", np.float64),  # radar sees (its footprint's, or the same point)
+    ("load_factor", np.float64), ("envelope_mask", np.int64),  # of this frame
+    ("stall_frames", np.int64), ("excursion_frames", np.int64), ("stalled", np.bool_),
+    ("ins_bias_m", np.float64),
+    ("measured_frame", np.int64),  # frame of the last radar reading put in the ring (-1: none)
+    ("ring_n", np.int64), ("ring_head", np.int64),  # readings in the ring, its next slot
+], align=True)
+
+RADAR_READING = np.dtype([("h_m", np.float64), ("hdot_m_s", np.float64)], align=True)
+"""One slot of the radar's latency ring (``ring``: latency + 1 of them)."""
 
 
-def state_size(latency_frames: int) -> int:
-    """Length of ``st`` for a radar latency (frames)."""
-    return S_RING + 2 * (latency_frames + 1)
+def ring_size(latency_frames: int) -> int:
+    """Length of ``ring`` for a radar latency (frames)."""
+    return latency_frames + 1
 
-
-# --- out: Measurement and Truth fields ------------------------------------------------------
-M_T, M_RADAR_H, M_RADAR_HDOT, M_X, M_H_CAL, M_V, M_GAMMA, M_THETA, M_Q = range(9)
-M_SIZE = 9
-(T_T, T_H, T_H_CAL, T_ETA, T_ETA_DOT, T_ETA_DDOT, T_D, T_THRUST, T_ELEV, T_ETA_RADAR, T_LOAD,
- T_MASK) = range(12)
-T_SIZE = 12
 
 # --- waves rows -----------------------------------------------------------------------------
 W_A, W_OMEGA, W_PHASE, W_K, W_KK = 0, 1, 2, 3, 4
@@ -241,12 +263,13 @@ def wave_points(waves: NDArray[np.float64], kappa: float, t_s: NDArray[np.float6
 
 
 @njit(cache=True)
-def _kernel_constants(P: NDArray[np.float64]) -> tuple[float, ...]:
-    return (P[0], P[1], P[2], P[3], P[4], P[5], P[6], P[7], P[8], P[9], P[10], P[11])
+def _kernel_constants(c: Record) -> tuple[float, ...]:
+    """seaskim._kernels's tuple ``k`` from the configuration."""
+    return to_fixed_tuple(c.airframe_k, N_K)  # type: ignore[call-arg]
 
 
 @njit(cache=True)
-def radar_reading(P: NDArray[np.float64], h_cal_m: float, vertical_speed_m_s: float,
+def radar_reading(c: Record, h_cal_m: float, vertical_speed_m_s: float,
                   eta_m: float, eta_dot_m_s: float, rng: np.random.Generator
                   ) -> tuple[float, float]:
     """Radar height (m) and rate (m/s) above the local surface; (NaN, NaN) when no return.
@@ -257,17 +280,18 @@ def radar_reading(P: NDArray[np.float64], h_cal_m: float, vertical_speed_m_s: fl
     """
     h = h_cal_m - eta_m
     hdot = vertical_speed_m_s - eta_dot_m_s
-    max_range = P[P_R_RANGE]
-    if P[P_R_IDEAL] != 0.0:
+    radar = c.radar
+    max_range = radar.max_range_m
+    if c.radar_ideal:
         if h <= max_range:
             return h, hdot
         return math.nan, math.nan
-    dropout = P[P_R_DROPOUT]
+    dropout = radar.dropout_prob
     if dropout > 0.0 and rng.random() < dropout:
         return math.nan, math.nan
-    noise = P[P_R_NOISE]
-    h += P[P_R_BIAS] + (noise * rng.standard_normal() if noise != 0.0 else 0.0)
-    rate_noise = P[P_R_RATE_NOISE]
+    noise = radar.noise_std_m
+    h += radar.bias_m + (noise * rng.standard_normal() if noise != 0.0 else 0.0)
+    rate_noise = radar.rate_noise_std_m_s
     if rate_noise != 0.0:
         hdot += rate_noise * rng.standard_normal()
     if h > max_range:
@@ -276,36 +300,35 @@ def radar_reading(P: NDArray[np.float64], h_cal_m: float, vertical_speed_m_s: fl
 
 
 @njit(cache=True)
-def _surface(P: NDArray[np.float64], st: NDArray[np.float64], waves: NDArray[np.float64],
-             airy: NDArray[np.float64], fixed: NDArray[np.float64]) -> None:
-    """The surface under the aircraft at this frame (``S_ETA..``) and the one the radar sees
-    (``S_RETA..``: the footprint average, sitl_plant/footprint.py, or the same point)."""
-    frame = st[S_FRAME]
-    if P[P_BEAM] == 0.0 and P[P_FIXED] != 0.0:
-        j = int(frame)
-        if j >= fixed.shape[0]:
+def _surface(c: Record, s: Record, waves: NDArray[np.float64], airy: NDArray[np.float64],
+             fixed: NDArray[np.float64]) -> None:
+    """The surface under the aircraft at this frame (``s.eta_*``) and the one the radar sees
+    (``s.radar_eta_*``: the footprint average, sitl_plant/footprint.py, or the same point)."""
+    frame = s.frame
+    if not c.footprint and c.fixed_encounter:
+        if frame >= fixed.shape[0]:
             raise IndexError("fixed-encounter wave not precomputed this far "
                              "(Plant.ensure_frames)")
-        e0, e1, e2 = fixed[j, 0], fixed[j, 1], fixed[j, 2]
-        st[S_ETA], st[S_ETA_DOT], st[S_ETA_DDOT] = e0, e1, e2
-        st[S_RETA], st[S_RETA_DOT], st[S_RETA_DDOT] = e0, e1, e2
+        e0, e1, e2 = fixed[frame, 0], fixed[frame, 1], fixed[frame, 2]
+        s.eta_m, s.eta_dot_m_s, s.eta_ddot_m_s2 = e0, e1, e2
+        s.radar_eta_m, s.radar_eta_dot_m_s, s.radar_eta_ddot_m_s2 = e0, e1, e2
         return
-    t = frame * P[P_FRAME_DT]
-    v, gamma = st[S_V], st[S_GAMMA]
-    d = derivative(v, gamma, st[S_THETA], st[S_Q], st[S_THRUST], st[S_ELEV],
-                   _kernel_constants(P))
+    t = frame * c.frame_dt_s
+    v, gamma = s.v_m_s, s.gamma_rad
+    d = derivative(v, gamma, s.theta_rad, s.q_rad_s, s.thrust_n, s.elevator_rad,
+                   _kernel_constants(c))
     cg, sg = math.cos(gamma), math.sin(gamma)
     xdot = v * cg
     xddot = d[2] * cg - v * sg * d[3]
-    if P[P_BEAM] == 0.0:  # a point radar on a moving encounter
-        e0, e1, e2 = wave_point(waves, P[P_KAPPA], t, st[S_X], xdot, xddot)
-        st[S_ETA], st[S_ETA_DOT], st[S_ETA_DDOT] = e0, e1, e2
-        st[S_RETA], st[S_RETA_DOT], st[S_RETA_DDOT] = e0, e1, e2
+    if not c.footprint:  # a point radar on a moving encounter
+        e0, e1, e2 = wave_point(waves, c.kappa, t, s.x_m, xdot, xddot)
+        s.eta_m, s.eta_dot_m_s, s.eta_ddot_m_s2 = e0, e1, e2
+        s.radar_eta_m, s.radar_eta_dot_m_s, s.radar_eta_ddot_m_s2 = e0, e1, e2
         return
     # the footprint's radius r = h_cal tan(beta/2) moves with the height above mean sea level
     vdot_sin = d[2] * sg + v * cg * d[3]  # d/dt (V sin(gamma))
-    tan_half, r_max = P[P_TAN_HALF], P[P_R_MAX]
-    r = st[S_H] * tan_half
+    tan_half, r_max = c.tan_half_beam, c.footprint_r_max_m
+    r = s.h_cal_m * tan_half
     if 0.0 < r < r_max:
         rdot, rddot = tan_half * v * sg, tan_half * vdot_sin
     else:
@@ -314,180 +337,191 @@ def _surface(P: NDArray[np.float64], st: NDArray[np.float64], waves: NDArray[np.
         if r_max < r:
             r = r_max
         rdot, rddot = 0.0, 0.0
-    e = surface_kernel(waves[W_A], waves[W_OMEGA], waves[W_PHASE], waves[W_K], P[P_KAPPA], t,
-                       st[S_X], xdot, xddot, r, rdot, rddot, airy)
-    st[S_ETA], st[S_ETA_DOT], st[S_ETA_DDOT] = e[0], e[1], e[2]
-    st[S_RETA], st[S_RETA_DOT], st[S_RETA_DDOT] = e[3], e[4], e[5]
+    e = surface_kernel(waves[W_A], waves[W_OMEGA], waves[W_PHASE], waves[W_K], c.kappa, t,
+                       s.x_m, xdot, xddot, r, rdot, rddot, airy)
+    s.eta_m, s.eta_dot_m_s, s.eta_ddot_m_s2 = e[0], e[1], e[2]
+    s.radar_eta_m, s.radar_eta_dot_m_s, s.radar_eta_ddot_m_s2 = e[3], e[4], e[5]
 
 
 @njit(cache=True)
-def _envelope(P: NDArray[np.float64], st: NDArray[np.float64]) -> None:
+def _envelope(c: Record, s: Record) -> None:
     """Load factor n = L / (m g) and the envelope's bits and stall timer of this frame."""
-    k = _kernel_constants(P)
-    v = st[S_V]
-    alpha = st[S_THETA] - st[S_GAMMA]
-    load = lift_drag(k[0] * (v * v), alpha, k)[0] / P[P_WEIGHT]  # k[0]: rho S / 2
-    m = excursion_mask(alpha, v, load, P[P_A_MIN], P[P_A_MAX], P[P_V_MIN], P[P_V_MAX],
-                       P[P_L_MIN], P[P_L_MAX])
+    k = _kernel_constants(c)
+    v = s.v_m_s
+    alpha = s.theta_rad - s.gamma_rad
+    load = lift_drag(k[0] * (v * v), alpha, k)[0] / c.weight_n  # k[0]: rho S / 2
+    env = c.envelope
+    m = excursion_mask(alpha, v, load, env.alpha_min_rad, env.alpha_max_rad, env.v_min_m_s,
+                       env.v_max_m_s, env.load_min, env.load_max)
     if m:
-        st[S_EXCURSION_FRAMES] += 1.0
-    n, stall = stall_step(m, int(st[S_STALL_FRAMES]), P[P_HOLD])
-    st[S_STALL_FRAMES] = n
+        s.excursion_frames += 1
+    n, stall = stall_step(m, s.stall_frames, c.stall_hold_frames)
+    s.stall_frames = n
     if stall:
-        st[S_STALLED] = 1.0
-    st[S_LOAD] = load
-    st[S_MASK] = m
+        s.stalled = True
+    s.load_factor = load
+    s.envelope_mask = m
 
 
 @njit(cache=True)
-def plant_init(P: NDArray[np.float64], st: NDArray[np.float64], waves: NDArray[np.float64],
+def plant_init(cfg: Records, st: Records, waves: NDArray[np.float64],
                airy: NDArray[np.float64], fixed: NDArray[np.float64]) -> None:
     """Frame 0: trimmed level flight at the initial height (above the local surface if
-    ``P_SURFACE``: the radar then reads the initial height), timers and ring cleared."""
-    st[:] = 0.0
-    st[S_H] = P[P_H0]
-    st[S_V] = P[P_V0]
-    st[S_THETA] = P[P_THETA0]
-    st[S_THRUST] = P[P_T0]
-    st[S_ELEV] = P[P_DE0]
-    _surface(P, st, waves, airy, fixed)
-    if P[P_SURFACE] != 0.0:
-        st[S_H] = P[P_H0] + st[S_ETA]
-        if P[P_BEAM] != 0.0:  # the footprint's radius moved with h_cal
-            _surface(P, st, waves, airy, fixed)
-    st[S_MEASURED] = -1.0
-    _envelope(P, st)
+    ``above_surface``: the radar then reads the initial height), timers and ring cleared."""
+    c, s = cfg[0], st[0]
+    st.view(np.uint8)[:] = 0  # every field 0 (False)
+    s.h_cal_m = c.initial_height_m
+    s.v_m_s = c.cruise_speed_m_s
+    s.theta_rad = c.trim.alpha_rad  # level: gamma = 0
+    s.thrust_n = c.trim.thrust_n
+    s.elevator_rad = c.trim.elevator_rad
+    _surface(c, s, waves, airy, fixed)
+    if c.above_surface:
+        s.h_cal_m = c.initial_height_m + s.eta_m
+        if c.footprint:  # the footprint's radius moved with h_cal
+            _surface(c, s, waves, airy, fixed)
+    s.measured_frame = -1
+    _envelope(c, s)
 
 
 @njit(cache=True)
-def plant_set_actuators(P: NDArray[np.float64], st: NDArray[np.float64], thrust_n: float,
+def plant_set_actuators(cfg: Records, st: Records, thrust_n: float,
                         elevator_rad: float) -> tuple[float, float]:
     """Clip to the actuator limits and hold; returns what is applied (N, rad). Non-finite
     commands are refused (the previous values are kept)."""
+    c, s = cfg[0], st[0]
     if not (math.isfinite(thrust_n) and math.isfinite(elevator_rad)):
-        return st[S_THRUST], st[S_ELEV]
-    t = P[P_T_MIN] if P[P_T_MIN] > thrust_n else thrust_n
-    t = P[P_T_MAX] if P[P_T_MAX] < t else t
-    lim = P[P_DE_MAX]
+        return s.thrust_n, s.elevator_rad
+    t = c.thrust_min_n if c.thrust_min_n > thrust_n else thrust_n
+    t = c.thrust_max_n if c.thrust_max_n < t else t
+    lim = c.elevator_max_rad
     e = -lim if -lim > elevator_rad else elevator_rad
     e = lim if lim < e else e
-    st[S_THRUST] = t
-    st[S_ELEV] = e
+    s.thrust_n = t
+    s.elevator_rad = e
     return t, e
 
 
 @njit(cache=True)
-def plant_advance(P: NDArray[np.float64], st: NDArray[np.float64], waves: NDArray[np.float64],
+def plant_advance(cfg: Records, st: Records, waves: NDArray[np.float64],
                   airy: NDArray[np.float64], fixed: NDArray[np.float64],
                   rng_ins: np.random.Generator) -> None:
-    """Integrate one frame (``P_NSUB`` RK4 steps, actuators held) and move to the next frame:
-    its surface, envelope step and INS bias step (``b += sigma_drift sqrt(dt) N(0, 1)``)."""
-    k = _kernel_constants(P)
-    x0, x1, x2, x3, x4, x5 = st[0], st[1], st[2], st[3], st[4], st[5]
-    thrust, elevator, dt = st[S_THRUST], st[S_ELEV], P[P_SUB_DT]
-    for _ in range(int(P[P_NSUB])):
-        x0, x1, x2, x3, x4, x5 = rk4(x0, x1, x2, x3, x4, x5, thrust, elevator, dt, k)
-    st[0], st[1], st[2], st[3], st[4], st[5] = x0, x1, x2, x3, x4, x5
-    st[S_FRAME] += 1.0
-    _surface(P, st, waves, airy, fixed)
-    _envelope(P, st)
-    drift = P[P_I_DRIFT]
+    """Integrate one frame (``substeps`` RK4 steps, actuators held) and move to the next
+    frame: its surface, envelope step and INS bias step (``b += sigma_drift sqrt(dt) N(0, 1)``)."""
+    c, s = cfg[0], st[0]
+    k = _kernel_constants(c)
+    x, h_cal, v, gamma, theta, q = (s.x_m, s.h_cal_m, s.v_m_s, s.gamma_rad, s.theta_rad,
+                                    s.q_rad_s)
+    thrust, elevator, dt = s.thrust_n, s.elevator_rad, c.sub_dt_s
+    for _ in range(c.substeps):
+        x, h_cal, v, gamma, theta, q = rk4(x, h_cal, v, gamma, theta, q, thrust, elevator, dt,
+                                           k)
+    s.x_m, s.h_cal_m, s.v_m_s, s.gamma_rad, s.theta_rad, s.q_rad_s = (x, h_cal, v, gamma,
+                                                                      theta, q)
+    s.frame += 1
+    _surface(c, s, waves, airy, fixed)
+    _envelope(c, s)
+    drift = c.ins.h_bias_drift_m_sqrt_s
     if drift != 0.0:
-        st[S_INS_BIAS] += drift * P[P_SQRT_DT] * rng_ins.standard_normal()
+        s.ins_bias_m += drift * c.sqrt_frame_dt * rng_ins.standard_normal()
 
 
 @njit(cache=True)
-def plant_measure(P: NDArray[np.float64], st: NDArray[np.float64],
+def plant_measure(cfg: Records, st: Records, ring: Records,
                   rng_sensors: np.random.Generator, rng_ins: np.random.Generator,
-                  out: NDArray[np.float64]) -> None:
-    """Sensor readings at the current frame into ``out[M_*]`` (the Measurement fields).
+                  out: Records) -> None:
+    """Sensor readings at the current frame into the Measurement record ``out[0]``.
 
     The radar (:func:`radar_reading` on the radar-seen surface) with latency: each frame's
     reading goes into the ring once and is reported ``latency`` frames later (NaN before the
     first is old enough). The INS: h_cal + bias + noise; vertical-speed noise moves V, gamma.
     """
-    v, gamma = st[S_V], st[S_GAMMA]
+    c, s, m = cfg[0], st[0], out[0]
+    v, gamma = s.v_m_s, s.gamma_rad
     vz = v * math.sin(gamma)
-    latency = int(P[P_R_LATENCY])
+    latency = c.latency_frames
     if latency > 0:
         cap = latency + 1
-        head = int(st[S_RING_HEAD])
-        if st[S_MEASURED] != st[S_FRAME]:
-            h, hdot = radar_reading(P, st[S_H], vz, st[S_RETA], st[S_RETA_DOT], rng_sensors)
-            st[S_RING + 2 * head] = h
-            st[S_RING + 2 * head + 1] = hdot
+        head = s.ring_head
+        if s.measured_frame != s.frame:
+            h, hdot = radar_reading(c, s.h_cal_m, vz, s.radar_eta_m, s.radar_eta_dot_m_s,
+                                    rng_sensors)
+            slot = ring[head]
+            slot.h_m, slot.hdot_m_s = h, hdot
             head = (head + 1) % cap
-            st[S_RING_HEAD] = head
-            st[S_RING_N] = min(st[S_RING_N] + 1.0, float(cap))
-            st[S_MEASURED] = st[S_FRAME]
-        if st[S_RING_N] < cap:
+            s.ring_head = head
+            s.ring_n = min(s.ring_n + 1, cap)
+            s.measured_frame = s.frame
+        if s.ring_n < cap:
             h, hdot = math.nan, math.nan
         else:  # full: the next slot holds the oldest reading
-            h, hdot = st[S_RING + 2 * head], st[S_RING + 2 * head + 1]
+            h, hdot = ring[head].h_m, ring[head].hdot_m_s
     else:
-        h, hdot = radar_reading(P, st[S_H], vz, st[S_RETA], st[S_RETA_DOT], rng_sensors)
-    h_cal = st[S_H]
-    if P[P_I_IDEAL] == 0.0:
-        h_noise = P[P_I_H_NOISE]
-        h_cal += st[S_INS_BIAS] + (h_noise * rng_ins.standard_normal()
-                                   if h_noise != 0.0 else 0.0)
-        vz_noise = P[P_I_VZ_NOISE]
+        h, hdot = radar_reading(c, s.h_cal_m, vz, s.radar_eta_m, s.radar_eta_dot_m_s,
+                                rng_sensors)
+    h_cal = s.h_cal_m
+    if not c.ins_ideal:
+        h_noise = c.ins.h_noise_std_m
+        h_cal += s.ins_bias_m + (h_noise * rng_ins.standard_normal()
+                                 if h_noise != 0.0 else 0.0)
+        vz_noise = c.ins.vz_noise_std_m_s
         if vz_noise != 0.0:
             vx = v * math.cos(gamma)
             vz_meas = vz + vz_noise * rng_ins.standard_normal()
             v, gamma = hypot(vx, vz_meas), math.atan2(vz_meas, vx)
-    out[M_T] = st[S_FRAME] * P[P_FRAME_DT]
-    out[M_RADAR_H] = h
-    out[M_RADAR_HDOT] = hdot
-    out[M_X] = st[S_X]
-    out[M_H_CAL] = h_cal
-    out[M_V] = v
-    out[M_GAMMA] = gamma
-    out[M_THETA] = st[S_THETA]
-    out[M_Q] = st[S_Q]
+    m.t_s = s.frame * c.frame_dt_s
+    m.radar_h_m = h
+    m.radar_hdot_m_s = hdot
+    m.x_m = s.x_m
+    m.h_cal_m = h_cal
+    m.v_m_s = v
+    m.gamma_rad = gamma
+    m.theta_rad = s.theta_rad
+    m.q_rad_s = s.q_rad_s
 
 
 @njit(cache=True)
-def plant_truth(P: NDArray[np.float64], st: NDArray[np.float64],
-                out: NDArray[np.float64]) -> None:
-    """Ground truth at the current frame into ``out[T_*]`` (the Truth fields): h = h_cal - eta
+def plant_truth(cfg: Records, st: Records, out: Records) -> None:
+    """Ground truth at the current frame into the Truth record ``out[0]``: h = h_cal - eta
     of the surface under the aircraft, d = -eta_ddot of the surface the radar sees (Eq. 9)."""
-    out[T_T] = st[S_FRAME] * P[P_FRAME_DT]
-    out[T_H] = st[S_H] - st[S_ETA]
-    out[T_H_CAL] = st[S_H]
-    out[T_ETA] = st[S_ETA]
-    out[T_ETA_DOT] = st[S_ETA_DOT]
-    out[T_ETA_DDOT] = st[S_ETA_DDOT]
-    out[T_D] = -st[S_RETA_DDOT]
-    out[T_THRUST] = st[S_THRUST]
-    out[T_ELEV] = st[S_ELEV]
-    out[T_ETA_RADAR] = st[S_RETA]
-    out[T_LOAD] = st[S_LOAD]
-    out[T_MASK] = st[S_MASK]
+    c, s, t = cfg[0], st[0], out[0]
+    t.t_s = s.frame * c.frame_dt_s
+    t.h_m = s.h_cal_m - s.eta_m
+    t.h_cal_m = s.h_cal_m
+    t.eta_m = s.eta_m
+    t.eta_dot_m_s = s.eta_dot_m_s
+    t.eta_ddot_m_s2 = s.eta_ddot_m_s2
+    t.d_m_s2 = -s.radar_eta_ddot_m_s2
+    t.thrust_n = s.thrust_n
+    t.elevator_rad = s.elevator_rad
+    t.eta_radar_m = s.radar_eta_m
+    t.load_factor = s.load_factor
+    t.envelope_mask = s.envelope_mask
 
 
 @njit(cache=True)
-def impacted(st: NDArray[np.float64]) -> bool:
+def impacted(st: Records) -> bool:
     """At or below the local surface (h <= 0), or a non-finite height."""
-    h_cal = st[S_H]
-    return h_cal - st[S_ETA] <= 0.0 or not math.isfinite(h_cal)
+    s = st[0]
+    h_cal = s.h_cal_m
+    return h_cal - s.eta_m <= 0.0 or not math.isfinite(h_cal)
 
 
 @njit(cache=True)
-def diverged(st: NDArray[np.float64]) -> bool:
+def diverged(st: Records) -> bool:
     """The airspeed is not finite or outside (1, 500) m/s: out of the model's domain."""
-    v = st[S_V]
+    v = st[0].v_m_s
     return not (math.isfinite(v) and 1.0 < v < 500.0)
 
 
 @njit(cache=True)
-def stalled(st: NDArray[np.float64]) -> bool:
+def stalled(st: Records) -> bool:
     """Alpha above or V below its limit for longer than the stall time (latched)."""
-    return st[S_STALLED] != 0.0
+    return bool(st[0].stalled)
 
 
 @njit(cache=True)
-def plant_status(P: NDArray[np.float64], st: NDArray[np.float64]) -> int:
+def plant_status(st: Records) -> int:
     """0 flying, 1 impact, 2 diverged, 3 envelope stall (checked in this order)."""
     if impacted(st):
         return 1
@@ -511,29 +545,32 @@ class PlantCoreType(types.StructRef):
 class PlantCore(structref.StructRefProxy):
     """The arrays and Generators of one plant, held by numba (see module doc)."""
 
-    P: NDArray[np.float64]
-    state: NDArray[np.float64]
+    config: Records
+    state: Records
+    ring: Records
     waves: NDArray[np.float64]
     airy: NDArray[np.float64]
     fixed: NDArray[np.float64]
     rng_sensors: np.random.Generator
     rng_ins: np.random.Generator
-    out_m: NDArray[np.float64]
-    out_t: NDArray[np.float64]
+    measurement: Records
+    truth: Records
 
 
-_CORE_FIELDS = ("P", "state", "waves", "airy", "fixed", "rng_sensors", "rng_ins", "out_m",
-                "out_t")
+_CORE_FIELDS = ("config", "state", "ring", "waves", "airy", "fixed", "rng_sensors", "rng_ins",
+                "measurement", "truth")
 structref.define_proxy(PlantCore, PlantCoreType, list(_CORE_FIELDS))
 
 
 @njit(cache=True)
-def make_core(P: NDArray[np.float64], st: NDArray[np.float64], waves: NDArray[np.float64],
-              airy: NDArray[np.float64], fixed: NDArray[np.float64],
-              rng_sensors: np.random.Generator, rng_ins: np.random.Generator,
-              out_m: NDArray[np.float64], out_t: NDArray[np.float64]) -> PlantCore:
+def make_core(config: Records, state: Records, ring: Records,
+              waves: NDArray[np.float64], airy: NDArray[np.float64],
+              fixed: NDArray[np.float64], rng_sensors: np.random.Generator,
+              rng_ins: np.random.Generator, measurement: Records,
+              truth: Records) -> PlantCore:
     """A :class:`PlantCore` on these very arrays and Generators (no copies)."""
-    return PlantCore(P, st, waves, airy, fixed, rng_sensors, rng_ins, out_m, out_t)
+    return PlantCore(config, state, ring, waves, airy, fixed, rng_sensors, rng_ins,
+                     measurement, truth)
 
 
 @njit(cache=True)
@@ -544,11 +581,11 @@ def core_set_fixed(c: PlantCore, fixed: NDArray[np.float64]) -> None:
 
 @njit(cache=True)
 def core_measure(c: PlantCore) -> None:
-    """:func:`plant_measure` into ``c.out_m``."""
-    plant_measure(c.P, c.state, c.rng_sensors, c.rng_ins, c.out_m)
+    """:func:`plant_measure` into ``c.measurement``."""
+    plant_measure(c.config, c.state, c.ring, c.rng_sensors, c.rng_ins, c.measurement)
 
 
 @njit(cache=True)
 def core_advance(c: PlantCore) -> None:
     """:func:`plant_advance`."""
-    plant_advance(c.P, c.state, c.waves, c.airy, c.fixed, c.rng_ins)
+    plant_advance(c.config, c.state, c.waves, c.airy, c.fixed, c.rng_ins)

@@ -22,22 +22,23 @@ Arguments::
 
 - ``core``: the plant's ``_core.PlantCore`` (its arrays and random Generators);
 - ``data``: one received datagram (bytes);
-- ``ls`` (int64, ``L_SIZE``): the link state, indices ``L_*`` below: the frame in flight
-  and its stamp, the flight's last frame, the MAVLink ids, the sequence number, the
-  datagram's length, the rows filled and the link's counts (:func:`new_link_state`);
+- ``ls`` (a 1-element :data:`LINK` record array): the link state: the frame in flight and
+  its stamp, the flight's last frame, the MAVLink ids, the sequence number, the datagram's
+  length, the rows filled and the link's counts (:func:`new_link_state`);
 - ``key`` (uint8[32]), ``sig`` (int64[2]: link id, last timestamp), ``streams``
   (int64[S, 4]): plant-link signing (``wire.LinkSigning``'s arrays; an unsigned link
   passes ``_codec.NO_KEY``, ``NO_SIG``, ``NO_STREAMS``);
-- ``rows`` (float64, (N, 18)): the truth-row block, :data:`TRUTH_COLUMNS`, filled at
-  ``ls[L_ROW]`` (N = 0: no truth kept);
-- ``out`` (uint8, ``_codec.DATAGRAM_BYTES``): the next sensor datagram, ``ls[L_LEN]`` bytes,
-  its first frame ending at ``ls[L_SPLIT]``.
+- ``rows`` (N :data:`TRUTH_ROW` records, a view of the record file's float64 block,
+  :func:`truth_rows`): the truth rows, :data:`TRUTH_COLUMNS`, filled from
+  ``ls[0].rows_filled`` (N = 0: no truth kept);
+- ``out`` (uint8, ``_codec.DATAGRAM_BYTES``): the next sensor datagram,
+  ``ls[0].datagram_len`` bytes, its first frame ending at ``ls[0].split``.
 
 status: :data:`FRAME_STALE` (-1: the datagram answers no frame in flight; nothing stepped),
 :data:`FRAME_NEXT` (0: the next datagram is in ``out``), 1 impact, 2 diverged, 3 envelope
 stall (``_core.plant_status``), :data:`FRAME_END` (4: the flight's last frame is done), each
 with :data:`ROWS_FULL` (8) added when ``rows`` became full (the caller writes it out and
-sets ``ls[L_ROW] = 0``).
+sets ``ls[0].rows_filled = 0``).
 """
 
 from __future__ import annotations
@@ -55,32 +56,9 @@ import sitl_plant._core
 import sitl_plant.footprint
 from seaskim import _codec
 from seaskim._jit import cache_depends_on
+from seaskim.layout import Record, Records
 from seaskim.wire import applied_values, sensor_values
 from sitl_plant._core import (
-    M_GAMMA,
-    M_H_CAL,
-    M_Q,
-    M_RADAR_H,
-    M_RADAR_HDOT,
-    M_THETA,
-    M_V,
-    M_X,
-    S_GAMMA,
-    S_Q,
-    S_THETA,
-    S_V,
-    S_X,
-    T_D,
-    T_ELEV,
-    T_ETA,
-    T_ETA_DOT,
-    T_ETA_RADAR,
-    T_H,
-    T_H_CAL,
-    T_LOAD,
-    T_MASK,
-    T_T,
-    T_THRUST,
     PlantCore,
     plant_advance,
     plant_measure,
@@ -99,15 +77,25 @@ TRUTH_COLUMNS = ("time_usec", "t_s", "h_m", "h_cal_m", "eta_m", "eta_dot_m_s", "
 """The plant_truth record's columns: the frame's stamp (us), the Truth fields of
 ``Plant.truth`` but eta_ddot, the state's theta, q, V, alpha = theta - gamma, gamma, x."""
 N_TRUTH = len(TRUTH_COLUMNS)
+TRUTH_ROW = np.dtype([(name, np.float64) for name in TRUTH_COLUMNS])
+"""One truth row as a record (the record file's float64 row: the same bytes)."""
 
 # --- ls: the link state ---------------------------------------------------------------------
-L_FRAME, L_STAMP, L_LAST, L_FRAME_US = 0, 1, 2, 3  # frame in flight, its stamp (us, -1 none)
-L_SESSION, L_SEQ, L_SYSID, L_COMPID, L_ACCEPT_SYSID = 4, 5, 6, 7, 8
-L_LEN, L_SPLIT = 10, 11  # the datagram in ``out``: its length, its first frame's end
-L_ROW = 12  # rows of ``rows`` filled
-L_FRAMES, L_STALE, L_OUT_OF_RANGE = 13, 14, 15  # replies accepted, stale, out of range
-L_COUNTS = 16  # the codec's counts (``_codec.C_*`` order), N_COUNTS of them
-L_SIZE = L_COUNTS + _codec.N_COUNTS
+LINK = np.dtype([
+    ("frame", np.int64), ("stamp_us", np.int64),  # the frame in flight, its stamp (-1: none)
+    ("last_frame", np.int64),  # the flight's last frame
+    ("frame_us", np.int64),  # the frame period
+    ("session", np.int64), ("seq", np.int64),  # the datagrams' session id and sequence number
+    ("sysid", np.int64), ("compid", np.int64),  # the plant's MAVLink ids
+    ("accept_sysid", np.int64),  # replies come from this system only
+    ("datagram_len", np.int64), ("split", np.int64),  # the datagram in ``out``: its length,
+    # its first frame's end
+    ("rows_filled", np.int64),  # rows of ``rows`` filled
+    ("frames", np.int64), ("stale", np.int64),  # replies accepted, stale
+    ("out_of_range", np.int64),  # replies with a command out of range
+    # the codec's counts, named as wire.LinkCounters' fields
+    ("counts", np.dtype([(name, np.int64) for name in seaskim.wire._COUNTER_FIELDS])),
+], align=True)
 
 FRAME_STALE, FRAME_NEXT, FRAME_END = -1, 0, 4
 FRAME_IMPACT, FRAME_DIVERGED, FRAME_STALLED = 1, 2, 3  # _core.plant_status
@@ -119,30 +107,38 @@ _LIDAR = mavlink.MAV_ESTIMATOR_TYPE_LIDAR
 
 
 def new_link_state(frame_us: int, session: int, sysid: int, compid: int,
-                   accept_sysid: int) -> NDArray[np.int64]:
+                   accept_sysid: int) -> Records:
     """A fresh ``ls`` (no frame in flight; the flight's last frame unbounded)."""
-    ls = np.zeros(L_SIZE, np.int64)
-    ls[L_STAMP] = -1
-    ls[L_LAST] = np.iinfo(np.int64).max
-    ls[L_FRAME_US], ls[L_SESSION] = frame_us, session
-    ls[L_SYSID], ls[L_COMPID], ls[L_ACCEPT_SYSID] = sysid, compid, accept_sysid
+    ls = np.zeros(1, LINK)
+    s = ls[0]
+    s["stamp_us"] = -1
+    s["last_frame"] = np.iinfo(np.int64).max
+    s["frame_us"], s["session"] = frame_us, session
+    s["sysid"], s["compid"], s["accept_sysid"] = sysid, compid, accept_sysid
     return ls
 
 
+def truth_rows(block: NDArray[np.float64]) -> Records:
+    """A (N, N_TRUTH) float64 block (``RecordWriter.row_block``) as N :data:`TRUTH_ROW`
+    records on the same memory."""
+    return block.view(TRUTH_ROW).reshape(block.shape[0])
+
+
 @njit(cache=True)
-def encode_frame(ls: NDArray[np.int64], m: NDArray[np.float64], key: NDArray[np.uint8],
-                 sig: NDArray[np.int64], out: NDArray[np.uint8]) -> int:
-    """The sensor datagram of the frame in flight from the measurement ``m`` (``M_*``) into
+def encode_frame(ls: Records, m: Records, key: NDArray[np.uint8], sig: NDArray[np.int64],
+                 out: NDArray[np.uint8]) -> int:
+    """The sensor datagram of the frame in flight from the Measurement record ``m[0]`` into
     ``out`` (the wire's rounding, then the codec: the only encode call); advances the
     sequence number by two and returns the length."""
-    v = sensor_values(m[M_RADAR_H], m[M_RADAR_HDOT], m[M_X], m[M_H_CAL], m[M_V], m[M_GAMMA],
-                      m[M_THETA], m[M_Q])
-    stamp = ls[L_STAMP]
+    link, r = ls[0], m[0]
+    v = sensor_values(r.radar_h_m, r.radar_hdot_m_s, r.x_m, r.h_cal_m, r.v_m_s, r.gamma_rad,
+                      r.theta_rad, r.q_rad_s)
+    stamp = link.stamp_us
     b = _codec.sensor_datagram(out, stamp & 0xFFFFFFFF, stamp >> 32, v[0], v[1], v[2], v[3],
-                               v[4], v[5], v[6], v[7], v[8], ls[L_SESSION], _LOCAL_FRD, _LIDAR,
-                               ls[L_SEQ], ls[L_SYSID], ls[L_COMPID], key, sig)
-    ls[L_SEQ] = (ls[L_SEQ] + 2) & 0xFF
-    ls[L_LEN], ls[L_SPLIT] = b, frame_end(out, 0)
+                               v[4], v[5], v[6], v[7], v[8], link.session, _LOCAL_FRD, _LIDAR,
+                               link.seq, link.sysid, link.compid, key, sig)
+    link.seq = (link.seq + 2) & 0xFF
+    link.datagram_len, link.split = b, frame_end(out, 0)
     return b
 
 
@@ -153,98 +149,109 @@ def frame_end(buf: NDArray[np.uint8], start: int) -> int:
 
 
 @njit(cache=True)
-def set_frame(ls: NDArray[np.int64], frame: int) -> None:
+def set_frame(ls: Records, frame: int) -> None:
     """``frame`` is in flight: its stamp is ``frame`` periods."""
-    ls[L_FRAME] = frame
-    ls[L_STAMP] = frame * ls[L_FRAME_US]
+    link = ls[0]
+    link.frame = frame
+    link.stamp_us = frame * link.frame_us
 
 
 @njit(cache=True)
-def accept_stamp(ls: NDArray[np.int64], time_usec: int, throttle: float,
+def accept_stamp(ls: Records, time_usec: int, throttle: float,
                  elevator: float) -> tuple[bool, float, float]:
     """The lockstep rule, once: a reply counts only if it answers the frame in flight (else
     it is counted stale); (accepted, thrust_n, elevator_rad)."""
-    if time_usec != ls[L_STAMP]:
-        ls[L_STALE] += 1
+    link = ls[0]
+    if time_usec != link.stamp_us:
+        link.stale += 1
         return False, 0.0, 0.0
-    ls[L_FRAMES] += 1
+    link.frames += 1
     thrust_n, elevator_rad = applied_values(throttle, elevator)
     return True, thrust_n, elevator_rad
 
 
 @njit(cache=True)
-def decode_reply(data: bytes, ls: NDArray[np.int64], key: NDArray[np.uint8],
+def decode_reply(data: bytes, ls: Records, key: NDArray[np.uint8],
                  streams: NDArray[np.int64]) -> tuple[bool, float, float]:
     """An actuator datagram (the codec: the only decode call, every drop counted in ``ls``)
     through :func:`accept_stamp`: (accepted, thrust_n, elevator_rad)."""
-    r = _codec.decode_actuator_bytes(data, ls[L_ACCEPT_SYSID], key, streams)
-    c = L_COUNTS
-    ls[c], ls[c + 1], ls[c + 2], ls[c + 3] = (ls[c] + r[5], ls[c + 1] + r[6],
-                                              ls[c + 2] + r[7], ls[c + 3] + r[8])
-    ls[c + 4], ls[c + 5], ls[c + 6] = ls[c + 4] + r[9], ls[c + 5] + r[10], ls[c + 6] + r[11]
-    ls[c + 7], ls[c + 8] = ls[c + 7] + r[12], ls[c + 8] + r[13]  # bad signature, replay
-    ls[L_OUT_OF_RANGE] += r[1]
+    link = ls[0]
+    r = _codec.decode_actuator_bytes(data, link.accept_sysid, key, streams)
+    n = link.counts  # r[5:14]: the counts in _codec's C_* order
+    n.frames_ok += r[5]
+    n.bad_crc += r[6]
+    n.malformed += r[7]
+    n.unknown_msg += r[8]
+    n.wrong_system += r[9]
+    n.empty += r[10]
+    n.unsigned += r[11]
+    n.bad_signature += r[12]
+    n.replay += r[13]
+    link.out_of_range += r[1]
     if not r[0]:
         return False, 0.0, 0.0
     return accept_stamp(ls, int(r[2]), r[3], r[4])
 
 
 @njit(cache=True)
-def truth_row(core: PlantCore, ls: NDArray[np.int64], row: NDArray[np.float64]) -> None:
-    """The frame in flight's :data:`TRUTH_COLUMNS` into ``row``."""
-    t = core.out_t
-    st = core.state
-    plant_truth(core.P, st, t)
-    row[0] = ls[L_STAMP]
-    row[1], row[2], row[3], row[4], row[5] = t[T_T], t[T_H], t[T_H_CAL], t[T_ETA], t[T_ETA_DOT]
-    row[6], row[7], row[8] = t[T_D], t[T_THRUST], t[T_ELEV]
-    theta, gamma = st[S_THETA], st[S_GAMMA]
-    row[9], row[10], row[11], row[12], row[13] = theta, st[S_Q], st[S_V], theta - gamma, gamma
-    row[14], row[15], row[16], row[17] = st[S_X], t[T_ETA_RADAR], t[T_LOAD], t[T_MASK]
+def truth_row(core: PlantCore, link: Record, row: Record) -> None:
+    """The frame in flight's :data:`TRUTH_COLUMNS` into the record ``row``."""
+    plant_truth(core.config, core.state, core.truth)
+    t, s = core.truth[0], core.state[0]
+    row.time_usec = link.stamp_us
+    row.t_s, row.h_m, row.h_cal_m, row.eta_m = t.t_s, t.h_m, t.h_cal_m, t.eta_m
+    row.eta_dot_m_s, row.d_m_s2 = t.eta_dot_m_s, t.d_m_s2
+    row.thrust_n, row.elevator_rad = t.thrust_n, t.elevator_rad
+    theta, gamma = s.theta_rad, s.gamma_rad
+    row.theta_rad, row.q_rad_s, row.v_m_s = theta, s.q_rad_s, s.v_m_s
+    row.alpha_rad, row.gamma_rad, row.x_m = theta - gamma, gamma, s.x_m
+    row.eta_radar_m, row.load_factor, row.envelope_mask = (t.eta_radar_m, t.load_factor,
+                                                           t.envelope_mask)
 
 
 @njit(cache=True)
-def frame_first(core: PlantCore, ls: NDArray[np.int64], frame: int, key: NDArray[np.uint8],
+def frame_first(core: PlantCore, ls: Records, frame: int, key: NDArray[np.uint8],
                 sig: NDArray[np.int64], out: NDArray[np.uint8]) -> int:
     """``frame`` goes in flight: measure, and (unsigned) encode its datagram; the length."""
     set_frame(ls, frame)
-    plant_measure(core.P, core.state, core.rng_sensors, core.rng_ins, core.out_m)
-    return encode_frame(ls, core.out_m, key, sig, out)
+    plant_measure(core.config, core.state, core.ring, core.rng_sensors, core.rng_ins,
+                  core.measurement)
+    return encode_frame(ls, core.measurement, key, sig, out)
 
 
 @njit(cache=True)
-def frame_finish(core: PlantCore, ls: NDArray[np.int64], key: NDArray[np.uint8],
-                 sig: NDArray[np.int64], rows: NDArray[np.float64],
-                 out: NDArray[np.uint8]) -> int:
+def frame_finish(core: PlantCore, ls: Records, key: NDArray[np.uint8],
+                 sig: NDArray[np.int64], rows: Records, out: NDArray[np.uint8]) -> int:
     """The frame in flight with its actuators set (or held): its truth row, the end checks,
     then (flying, not the last frame) advance and :func:`frame_first` the next; the status."""
+    link = ls[0]
     full = 0
     if rows.shape[0] > 0:
-        i = ls[L_ROW]
+        i = link.rows_filled
         if i >= rows.shape[0]:  # the caller did not write the full block out
-            raise IndexError("truth-row block full (write it out, then ls[L_ROW] = 0)")
-        truth_row(core, ls, rows[i])
-        ls[L_ROW] = i + 1
+            raise IndexError("truth-row block full (write it out, then rows_filled = 0)")
+        truth_row(core, link, rows[i])
+        link.rows_filled = i + 1
         if i + 1 == rows.shape[0]:
             full = ROWS_FULL
-    status = plant_status(core.P, core.state)
+    status = plant_status(core.state)
     if status != 0:
         return status + full
-    if ls[L_FRAME] >= ls[L_LAST]:
+    if link.frame >= link.last_frame:
         return FRAME_END + full
-    plant_advance(core.P, core.state, core.waves, core.airy, core.fixed, core.rng_ins)
-    frame_first(core, ls, ls[L_FRAME] + 1, key, sig, out)
+    plant_advance(core.config, core.state, core.waves, core.airy, core.fixed, core.rng_ins)
+    frame_first(core, ls, link.frame + 1, key, sig, out)
     return FRAME_NEXT + full
 
 
 @njit(cache=True)
-def frame_step(core: PlantCore, data: bytes, ls: NDArray[np.int64], key: NDArray[np.uint8],
-               sig: NDArray[np.int64], streams: NDArray[np.int64], rows: NDArray[np.float64],
+def frame_step(core: PlantCore, data: bytes, ls: Records, key: NDArray[np.uint8],
+               sig: NDArray[np.int64], streams: NDArray[np.int64], rows: Records,
                out: NDArray[np.uint8]) -> int:
     """One lockstep frame from the reply ``data`` (see module doc): :data:`FRAME_STALE`
     unless it answers the frame in flight, else apply it and :func:`frame_finish`."""
     ok, thrust_n, elevator_rad = decode_reply(data, ls, key, streams)
     if not ok:
         return FRAME_STALE
-    plant_set_actuators(core.P, core.state, thrust_n, elevator_rad)
+    plant_set_actuators(core.config, core.state, thrust_n, elevator_rad)
     return frame_finish(core, ls, key, sig, rows, out)

@@ -15,7 +15,7 @@ import numpy as np
 
 from seaskim import _codec, wire
 from sitl_plant import _frame
-from sitl_plant.plant import Measurement
+from sitl_plant.readings import MEASUREMENT, Measurement
 
 
 @dataclass
@@ -28,8 +28,7 @@ class PlantLinkStats:
     counters: wire.LinkCounters = field(default_factory=wire.LinkCounters)
 
 
-_COUNTS = wire._COUNTER_FIELDS  # the order of _codec's C_* slots (as in ls[L_COUNTS:])
-assert len(_COUNTS) == _codec.N_COUNTS
+_COUNTS = wire._COUNTER_FIELDS  # the codec's counts (``ls[0].counts``'s fields)
 
 
 class PlantLockstep:
@@ -43,42 +42,43 @@ class PlantLockstep:
         self.sysid, self.compid = sysid, compid
         self.autopilot_sysid = autopilot_sysid
         self.state = _frame.new_link_state(frame_us, session, sysid, compid, autopilot_sysid)
-        """The compiled functions' link state (sitl_plant/_frame.py, ``L_*``)."""
+        """The compiled functions' link state (a 1-element ``_frame.LINK`` record array)."""
         self.key, self.sig, self.streams = (
             (signing.key, signing.sig, signing.streams) if signing is not None
             else (_codec.NO_KEY, _codec.NO_SIG, _codec.NO_STREAMS))
         """The signing arrays the compiled codec takes (``wire.LinkSigning``'s)."""
         self.out = np.zeros(_codec.DATAGRAM_BYTES, np.uint8)
         """The compiled encoder's datagram buffer."""
+        self._m = np.zeros(1, MEASUREMENT)  # offer's measurement record
         self._stats = PlantLinkStats()
         self.datagram = b""
 
     @property
     def stamp_us(self) -> int:
         """The stamp of the frame in flight (-1 before the first offer)."""
-        return int(self.state[_frame.L_STAMP])
+        return int(self.state[0]["stamp_us"])
 
     @stamp_us.setter
     def stamp_us(self, value: int) -> None:
-        self.state[_frame.L_STAMP] = value
+        self.state[0]["stamp_us"] = value
 
     @property
     def stats(self) -> PlantLinkStats:
         """The link's statistics (the counts the compiled functions keep, brought up to date
         on each read; the process loop's own fields are kept here)."""
-        ls, s = self.state, self._stats
-        s.frames, s.stale_replies = int(ls[_frame.L_FRAMES]), int(ls[_frame.L_STALE])
-        c = s.counters
-        for i, name in enumerate(_COUNTS):
-            setattr(c, name, int(ls[_frame.L_COUNTS + i]))
-        c.out_of_range = int(ls[_frame.L_OUT_OF_RANGE])
+        link, s = self.state[0], self._stats
+        s.frames, s.stale_replies = int(link["frames"]), int(link["stale"])
+        c, counts = s.counters, link["counts"]
+        for name in _COUNTS:
+            setattr(c, name, int(counts[name]))
+        c.out_of_range = int(link["out_of_range"])
         return s
 
     def offer(self, frame: int, m: Measurement) -> bytes:
         """The sensor datagram for ``frame`` (kept for retransmission)."""
         _frame.set_frame(self.state, frame)
-        n = _frame.encode_frame(self.state, np.asarray(m, np.float64), self.key, self.sig,
-                                self.out)
+        self._m[0] = m
+        n = _frame.encode_frame(self.state, self._m, self.key, self.sig, self.out)
         self.datagram = self.out[:n].tobytes()
         return self.datagram
 

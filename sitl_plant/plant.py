@@ -19,10 +19,12 @@ from threadpoolctl import threadpool_limits
 
 from seaskim.airframe import G_M_S2, AirframeParams, State, Trim, trim_level
 from seaskim.envelope import EnvelopeLimits
+from seaskim.layout import Records, record_values
 from sitl_plant import _core
 from sitl_plant.altimeter import AltimeterParams
 from sitl_plant.footprint import airy_table
 from sitl_plant.ins import InsParams
+from sitl_plant.readings import MEASUREMENT, TRUTH, Measurement, Truth
 from sitl_plant.waves import ENCOUNTERS, Encounter, SeaState, WaveField, synthesize
 
 _FIXED_CHUNK = 1024  # frames of fixed-point wave evaluated per vectorised batch
@@ -102,46 +104,13 @@ def random_streams(seed: int) -> RandomStreams:
                          np.random.default_rng(ins))
 
 
-class Measurement(NamedTuple):
-    """What the aircraft's sensors report at a frame (SI; radar NaN when no return)."""
-
-    t_s: float
-    radar_h_m: float
-    radar_hdot_m_s: float
-    x_m: float
-    h_cal_m: float
-    v_m_s: float
-    gamma_rad: float
-    theta_rad: float
-    q_rad_s: float
-
-
-class Truth(NamedTuple):
-    """Ground truth kept for logging and metrics (never sent to the controller)."""
-
-    t_s: float
-    h_m: float
-    h_cal_m: float
-    eta_m: float
-    eta_dot_m_s: float
-    eta_ddot_m_s2: float
-    d_m_s2: float
-    thrust_n: float
-    elevator_rad: float
-    eta_radar_m: float
-    """The surface the radar sees: the footprint average (= eta for a point radar)."""
-    load_factor: float
-    """n = L / (m g)."""
-    envelope_mask: int
-    """Envelope excursion bits of this frame (seaskim.envelope; 0 = inside)."""
-
-
 class CoreArrays(NamedTuple):
     """What the compiled functions of sitl_plant/_core.py take, on a plant's very state (see
-    that module's doc for the layouts). ``fixed`` covers the frames ``ensure_frames`` made."""
+    that module's doc for the records). ``fixed`` covers the frames ``ensure_frames`` made."""
 
-    P: NDArray[np.float64]
-    st: NDArray[np.float64]
+    config: Records
+    state: Records
+    ring: Records
     waves: NDArray[np.float64]
     airy: NDArray[np.float64]
     fixed: NDArray[np.float64]
@@ -149,39 +118,35 @@ class CoreArrays(NamedTuple):
     rng_ins: np.random.Generator
 
 
-def _core_config(c: PlantConfig, trim: Trim, waves: WaveField) -> NDArray[np.float64]:
-    """The ``P`` array of sitl_plant/_core.py for a configuration."""
+def _core_config(c: PlantConfig, trim: Trim, waves: WaveField) -> Records:
+    """The configuration record of sitl_plant/_core.py (``_core.CONFIG``) for a plant."""
     alt, ins, env, a = c.altimeter, c.ins, c.envelope, c.airframe
-    P = np.zeros(_core.P_SIZE)
-    P[_core.P_K:_core.P_K + 12] = a.kernel_constants
-    P[_core.P_NSUB] = c.substeps
-    P[_core.P_SUB_DT] = c.frame_dt_s / c.substeps
-    P[_core.P_FRAME_DT] = c.frame_dt_s
-    P[_core.P_WEIGHT] = a.mass_kg * G_M_S2
-    P[_core.P_T_MIN], P[_core.P_T_MAX], P[_core.P_DE_MAX] = (a.thrust_min_n, a.thrust_max_n,
-                                                             a.elevator_max_rad)
-    P[_core.P_R_IDEAL] = alt.ideal
-    P[_core.P_R_NOISE], P[_core.P_R_RATE_NOISE] = alt.noise_std_m, alt.rate_noise_std_m_s
-    P[_core.P_R_BIAS], P[_core.P_R_DROPOUT] = alt.bias_m, alt.dropout_prob
-    P[_core.P_R_RANGE] = alt.max_range_m
-    P[_core.P_R_LATENCY] = c.radar_latency_frames
-    P[_core.P_BEAM] = alt.beam_rad > 0.0
+    cfg = np.zeros(1, _core.CONFIG)
+    r = cfg[0]
+    r["airframe_k"] = a.kernel_constants
+    r["substeps"] = c.substeps
+    r["sub_dt_s"] = c.frame_dt_s / c.substeps
+    r["frame_dt_s"] = c.frame_dt_s
+    r["weight_n"] = a.mass_kg * G_M_S2
+    r["thrust_min_n"], r["thrust_max_n"] = a.thrust_min_n, a.thrust_max_n
+    r["elevator_max_rad"] = a.elevator_max_rad
+    r["radar"] = record_values(alt)
+    r["radar_ideal"] = alt.ideal
+    r["latency_frames"] = c.radar_latency_frames
+    r["footprint"] = alt.beam_rad > 0.0
     tan_half = math.tan(0.5 * alt.beam_rad)
-    P[_core.P_TAN_HALF], P[_core.P_R_MAX] = tan_half, alt.max_range_m * tan_half
-    P[_core.P_I_IDEAL] = ins.ideal
-    P[_core.P_I_H_NOISE], P[_core.P_I_VZ_NOISE] = ins.h_noise_std_m, ins.vz_noise_std_m_s
-    P[_core.P_I_DRIFT] = ins.h_bias_drift_m_sqrt_s
-    P[_core.P_SQRT_DT] = math.sqrt(c.frame_dt_s)
-    P[_core.P_A_MIN:_core.P_L_MAX + 1] = (env.alpha_min_rad, env.alpha_max_rad, env.v_min_m_s,
-                                          env.v_max_m_s, env.load_min, env.load_max)
-    P[_core.P_HOLD] = env.stall_hold_s / c.frame_dt_s
-    P[_core.P_FIXED] = c.encounter == "fixed"
-    P[_core.P_KAPPA] = waves.kappa
-    P[_core.P_V0], P[_core.P_H0] = c.cruise_speed_m_s, c.initial_height_m
-    P[_core.P_SURFACE] = c.initial_height_above == "surface"
-    P[_core.P_THETA0], P[_core.P_T0], P[_core.P_DE0] = (trim.theta_rad, trim.thrust_n,
-                                                        trim.elevator_rad)
-    return P
+    r["tan_half_beam"], r["footprint_r_max_m"] = tan_half, alt.max_range_m * tan_half
+    r["ins"] = record_values(ins)
+    r["ins_ideal"] = ins.ideal
+    r["sqrt_frame_dt"] = math.sqrt(c.frame_dt_s)
+    r["envelope"] = record_values(env)
+    r["stall_hold_frames"] = env.stall_hold_s / c.frame_dt_s
+    r["fixed_encounter"] = c.encounter == "fixed"
+    r["kappa"] = waves.kappa
+    r["cruise_speed_m_s"], r["initial_height_m"] = c.cruise_speed_m_s, c.initial_height_m
+    r["above_surface"] = c.initial_height_above == "surface"
+    r["trim"] = record_values(trim)
+    return cfg
 
 
 class Plant:
@@ -195,8 +160,9 @@ class Plant:
                                            config.encounter, f_hi_over_fp=config.wave_cutoff_fp)
         self.trim: Trim = trim_level(config.airframe, config.cruise_speed_m_s)
         alt = config.altimeter
-        self._P = _core_config(config, self.trim, self.waves)
-        self._st = np.zeros(_core.state_size(config.radar_latency_frames))
+        self._cfg = _core_config(config, self.trim, self.waves)
+        self._st = np.zeros(1, _core.STATE)
+        self._ring = np.zeros(_core.ring_size(config.radar_latency_frames), _core.RADAR_READING)
         self._waves = self.waves.components()
         if alt.beam_rad > 0.0:  # the table covers max(k) r within range
             r_max_m = alt.max_range_m * math.tan(0.5 * alt.beam_rad)
@@ -206,10 +172,10 @@ class Plant:
         self._fixed_point = config.encounter == "fixed" and alt.beam_rad == 0.0
         self._fixed_buf = np.zeros((0, 3))
         self._fixed_rows = 0
-        self._out_m = np.zeros(_core.M_SIZE)
-        self._out_t = np.zeros(_core.T_SIZE)
+        self._out_m = np.zeros(1, MEASUREMENT)
+        self._out_t = np.zeros(1, TRUTH)
         self._rng_sensors, self._rng_ins = streams.sensors, streams.ins
-        self._core = _core.make_core(self._P, self._st, self._waves, self._airy,
+        self._core = _core.make_core(self._cfg, self._st, self._ring, self._waves, self._airy,
                                      self._fixed_buf[:0], self._rng_sensors, self._rng_ins,
                                      self._out_m, self._out_t)
         self.reset()
@@ -239,7 +205,7 @@ class Plant:
         """The arrays and Generators the compiled functions take, shared with this plant (a
         whole-flight runner calls ``ensure_frames(n_frames + 1)`` first: ``fixed`` is replaced
         when it grows)."""
-        return CoreArrays(self._P, self._st, self._waves, self._airy,
+        return CoreArrays(self._cfg, self._st, self._ring, self._waves, self._airy,
                           self._fixed_buf[:self._fixed_rows], self._rng_sensors, self._rng_ins)
 
     @property
@@ -251,28 +217,31 @@ class Plant:
     def reset(self) -> None:
         """Back to frame 0: trimmed level flight at the initial height."""
         self.ensure_frames(1)
-        _core.plant_init(self._P, self._st, self._waves, self._airy,
+        _core.plant_init(self._cfg, self._st, self._waves, self._airy,
                          self._fixed_buf[:self._fixed_rows])
 
     @property
     def frame(self) -> int:
-        return int(self._st[_core.S_FRAME])
+        return int(self._st[0]["frame"])
 
     @property
     def state(self) -> State:
-        return State._make(self._st[_core.S_X:_core.S_Q + 1].tolist())
+        s = self._st[0]
+        return State._make(float(s[name]) for name in State._fields)
 
     @state.setter
-    def state(self, s: State) -> None:
-        self._st[_core.S_X:_core.S_Q + 1] = s
+    def state(self, state: State) -> None:
+        s = self._st[0]
+        for name, value in zip(State._fields, state, strict=True):
+            s[name] = value
 
     @property
     def thrust_n(self) -> float:
-        return float(self._st[_core.S_THRUST])
+        return float(self._st[0]["thrust_n"])
 
     @property
     def elevator_rad(self) -> float:
-        return float(self._st[_core.S_ELEV])
+        return float(self._st[0]["elevator_rad"])
 
     @property
     def t_s(self) -> float:
@@ -283,13 +252,13 @@ class Plant:
 
         Non-finite commands are refused (the previous values are kept).
         """
-        return _core.plant_set_actuators(self._P, self._st, float(thrust_n),
+        return _core.plant_set_actuators(self._cfg, self._st, float(thrust_n),
                                          float(elevator_rad))
 
     def advance(self) -> None:
         """Integrate one frame (``substeps`` RK4 steps) and move to the next frame."""
         if self._fixed_point:
-            self.ensure_frames(int(self._st[_core.S_FRAME]) + 2)
+            self.ensure_frames(self.frame + 2)
         _core.core_advance(self._core)
 
     @property
@@ -300,12 +269,12 @@ class Plant:
     def measure(self) -> Measurement:
         """Sensor readings at the current frame (the radar sees the footprint's surface)."""
         _core.core_measure(self._core)
-        return Measurement._make(self._out_m.tolist())
+        return Measurement._make(self._out_m[0].tolist())
 
     @property
     def measurement(self) -> Measurement:
         """The last :meth:`measure` (or compiled measure) again, without drawing."""
-        return Measurement._make(self._out_m.tolist())
+        return Measurement._make(self._out_m[0].tolist())
 
     def truth(self) -> Truth:
         """Ground truth at the current frame.
@@ -314,10 +283,8 @@ class Plant:
         the surface the radar sees (Eq. 9: the disturbance in the radar-height channel; the
         same surface for a point radar).
         """
-        _core.plant_truth(self._P, self._st, self._out_t)
-        out = self._out_t.tolist()
-        out[_core.T_MASK] = int(out[_core.T_MASK])
-        return Truth._make(out)
+        _core.plant_truth(self._cfg, self._st, self._out_t)
+        return Truth._make(self._out_t[0].tolist())
 
     @property
     def impacted(self) -> bool:

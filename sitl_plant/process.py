@@ -35,7 +35,7 @@ file's flush waits for)."""
 ROWS_EVERY_S = 0.5
 """Wall time after which a part-filled block of truth rows is written out anyway (the record
 file's own flush interval: a killed plant loses no more rows than before)."""
-_NO_ROWS = np.zeros((0, _frame.N_TRUTH))
+_NO_ROWS = np.zeros(0, _frame.TRUTH_ROW)
 _FIXED_AHEAD = 4096
 """Frames of the fixed-point wave precomputed ahead of the frame in flight."""
 PLANT_COMPID = mavlink.MAV_COMP_ID_USER1
@@ -130,15 +130,17 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     # frame's replies (each with its receive time) are written after the next frame's
     # sensors are sent, while the autopilot computes (off the lockstep's critical path).
     core, ls, buf = plant.core, link.state, link.out
+    lsr = ls[0]  # its record (fields by name, on the same memory)
     key, sig, streams = link.key, link.sig, link.streams
-    ls[_frame.L_LAST] = n_frames
-    rows = truth.row_block(ROW_BLOCK) if truth is not None else _NO_ROWS
+    lsr["last_frame"] = n_frames
+    rows = (_frame.truth_rows(truth.row_block(ROW_BLOCK)) if truth is not None
+            else _NO_ROWS)
     pending_replies: list[tuple[bytes, int]] = []
 
     def write_rows() -> None:  # the truth block's filled rows
-        if truth is not None and ls[_frame.L_ROW]:
-            truth.write_block(int(ls[_frame.L_ROW]))
-        ls[_frame.L_ROW] = 0
+        if truth is not None and lsr["rows_filled"]:
+            truth.write_block(int(lsr["rows_filled"]))
+        lsr["rows_filled"] = 0
 
     def write_pending() -> None:
         if tlog is not None:
@@ -158,7 +160,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
                 pass  # nobody on the autopilot's port (yet, or any more): link-loss rules
 
     def datagram_out() -> bytes:  # the frame in flight's datagram
-        return buf[:ls[_frame.L_LEN]].tobytes()
+        return buf[:lsr["datagram_len"]].tobytes()
 
     frame_step = fast_entry(_frame.frame_step, core, b"", ls, key, sig, streams, rows, buf)
 
@@ -191,7 +193,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
             if tlog is not None:  # the last frame's replies, then this datagram
                 if pending_replies:
                     write_pending()
-                tlog.write_frames(datagram, int(ls[_frame.L_SPLIT]))
+                tlog.write_frames(datagram, int(lsr["split"]))
             deadline = t_wall0 + (k + 1) * frame_wall_s if opts.speed else None
             status = _frame.FRAME_STALE
             sent_at = t_send
@@ -352,7 +354,7 @@ def warm_up_frame(config: PlantConfig) -> float:
     warm_up()
     # the compiled frame (sitl_plant/_frame.py) and the link's wrappers over it
     link = PlantLockstep(frame_period_us(config.sensor_rate_hz), 1, PLANT_COMPID, 1)
-    rows, c = np.zeros((2, _frame.N_TRUTH)), twin.core
+    rows, c = np.zeros(2, _frame.TRUTH_ROW), twin.core
     _frame.frame_first(c, link.state, 0, link.key, link.sig, link.out)
     reply = encode_actuators(actuator_wire(0, twin.trim.thrust_n, twin.trim.elevator_rad), 0,
                              1, 1)

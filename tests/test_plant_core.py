@@ -15,6 +15,7 @@ from sitl_plant import _core
 from sitl_plant.altimeter import AltimeterParams
 from sitl_plant.ins import InsParams
 from sitl_plant.plant import Plant, PlantConfig
+from sitl_plant.readings import MEASUREMENT, TRUTH
 from sitl_plant.waves import sea_state
 
 NOISY = dict(altimeter=AltimeterParams(noise_std_m=0.05, rate_noise_std_m_s=0.1, bias_m=0.02,
@@ -35,22 +36,18 @@ def _command(k: int, thrust0: float, elevator0: float) -> tuple[float, float]:
 
 
 @njit
-def _fly_compiled(P, st, waves, airy, fixed, rng_sensors, rng_ins, n, thrust0, elevator0,
-                  rows):
-    """A runner in compiled code: the frames of the Plant methods, row by row."""
-    m = np.empty(_core.M_SIZE)
-    tr = np.empty(_core.T_SIZE)
+def _fly_compiled(cfg, st, ring, waves, airy, fixed, rng_sensors, rng_ins, n, thrust0,
+                  elevator0, meas, tru, applied, status):
+    """A runner in compiled code: the frames of the Plant methods, row by row (``meas``,
+    ``tru``: a Measurement and a Truth record a frame)."""
     for k in range(n):
-        _core.plant_measure(P, st, rng_sensors, rng_ins, m)
+        _core.plant_measure(cfg, st, ring, rng_sensors, rng_ins, meas[k:k + 1])
         thrust = thrust0 + 40.0 * math.sin(0.013 * k)
         elevator = elevator0 - 0.02 * math.cos(0.007 * k)
-        applied = _core.plant_set_actuators(P, st, thrust, elevator)
-        _core.plant_truth(P, st, tr)
-        rows[k, :_core.M_SIZE] = m
-        rows[k, _core.M_SIZE:_core.M_SIZE + _core.T_SIZE] = tr
-        rows[k, -3], rows[k, -2] = applied
-        rows[k, -1] = _core.plant_status(P, st)
-        _core.plant_advance(P, st, waves, airy, fixed, rng_ins)
+        applied[k, 0], applied[k, 1] = _core.plant_set_actuators(cfg, st, thrust, elevator)
+        _core.plant_truth(cfg, st, tru[k:k + 1])
+        status[k] = _core.plant_status(st)
+        _core.plant_advance(cfg, st, waves, airy, fixed, rng_ins)
 
 
 def _fly_methods(plant: Plant, n: int) -> np.ndarray:
@@ -75,9 +72,13 @@ def test_compiled_runner_gives_the_plant_methods_frames(name: str) -> None:
     plant = Plant(cfg)
     plant.ensure_frames(N_FRAMES + 1)
     a = plant.core_arrays()
-    rows = np.zeros((N_FRAMES, _core.M_SIZE + _core.T_SIZE + 3))
-    _fly_compiled(a.P, a.st, a.waves, a.airy, a.fixed, a.rng_sensors, a.rng_ins, N_FRAMES,
-                  plant.trim.thrust_n, plant.trim.elevator_rad, rows)
+    meas, tru = np.zeros(N_FRAMES, MEASUREMENT), np.zeros(N_FRAMES, TRUTH)
+    applied, status = np.zeros((N_FRAMES, 2)), np.zeros(N_FRAMES)
+    _fly_compiled(a.config, a.state, a.ring, a.waves, a.airy, a.fixed, a.rng_sensors,
+                  a.rng_ins, N_FRAMES, plant.trim.thrust_n, plant.trim.elevator_rad, meas, tru,
+                  applied, status)
+    rows = np.array([(*m, *t, *ap, st) for m, t, ap, st in zip(
+        meas.tolist(), tru.tolist(), applied.tolist(), status.tolist(), strict=True)])
     assert np.array_equal(rows, want, equal_nan=True)
     if name.endswith("noisy"):
         assert np.isnan(want[:, 1]).any() and np.isfinite(want[:, 1]).any()  # dropouts
@@ -103,9 +104,9 @@ def test_fixed_table_is_the_phasor_block_chunk_by_chunk() -> None:
 def test_a_frame_past_the_fixed_table_is_refused() -> None:
     plant = Plant(PlantConfig())
     a = plant.core_arrays()
-    a.st[_core.S_FRAME] = a.fixed.shape[0] - 1.0
+    a.state[0]["frame"] = a.fixed.shape[0] - 1
     with pytest.raises(IndexError, match="ensure_frames"):
-        _core.plant_advance(a.P, a.st, a.waves, a.airy, a.fixed, a.rng_ins)
+        _core.plant_advance(a.config, a.state, a.waves, a.airy, a.fixed, a.rng_ins)
 
 
 def test_hypot_is_cpythons() -> None:

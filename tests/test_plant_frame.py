@@ -19,7 +19,7 @@ from seaskim import wire
 from seaskim._jit import fast_entry
 from seaskim.records import RecordWriter, read_records
 from seaskim.tlog import TlogWriter
-from sitl_plant import _core, _frame
+from sitl_plant import _frame
 from sitl_plant.altimeter import AltimeterParams
 from sitl_plant.ins import InsParams
 from sitl_plant.lockstep import PlantLockstep
@@ -73,7 +73,12 @@ def _compiled(config: PlantConfig, block: int = 64) -> tuple[Plant, PlantLockste
     plant = Plant(config)
     plant.ensure_frames(4096)
     link = PlantLockstep(FRAME_US, 1, PLANT_COMPID, 1, session=7)
-    return plant, link, np.zeros((block, _frame.N_TRUTH))
+    return plant, link, _frame.truth_rows(np.zeros((block, _frame.N_TRUTH)))
+
+
+def _floats(rows: np.ndarray) -> np.ndarray:
+    """Truth-row records as the record file's float64 rows (the same bytes)."""
+    return rows.view(np.float64).reshape(len(rows), _frame.N_TRUTH)
 
 
 @pytest.mark.parametrize("name", sorted(CONFIGS))
@@ -91,17 +96,17 @@ def test_compiled_frame_gives_the_python_paths_bytes_and_rows(name: str) -> None
     step = fast_entry(_frame.frame_step, plant.core, b"", ls, link.key, link.sig,
                              link.streams, block, out)
     for k in range(n):
-        got_datagrams.append(out[:ls[_frame.L_LEN]].tobytes())
-        split = int(ls[_frame.L_SPLIT])
+        got_datagrams.append(out[:ls[0]["datagram_len"]].tobytes())
+        split = int(ls[0]["split"])
         assert wire.iter_frames(got_datagrams[-1][:split], wire.LinkCounters(), 1)[0][0] == 331
         status = step(plant.core, _reply(k, plant), ls, link.key, link.sig, link.streams,
                       block, out)
         if status & _frame.ROWS_FULL:
-            got_rows.append(block.copy())
-            ls[_frame.L_ROW] = 0
+            got_rows.append(_floats(block).copy())
+            ls[0]["rows_filled"] = 0
             status -= _frame.ROWS_FULL
         assert status == _frame.FRAME_NEXT, (k, status)
-    got_rows.append(block[:ls[_frame.L_ROW]].copy())
+    got_rows.append(_floats(block)[:ls[0]["rows_filled"]].copy())
     assert got_datagrams == want_datagrams
     rows = np.concatenate(got_rows)
     assert rows.shape == want_rows.shape
@@ -119,12 +124,13 @@ def test_a_stale_reply_is_counted_and_steps_nothing() -> None:
     for k in range(5):
         assert _frame.frame_step(plant.core, _reply(k, plant), ls, link.key, link.sig,
                                  link.streams, block, out) == _frame.FRAME_NEXT
-    st, rows, n = plant.core_arrays().st.copy(), block.copy(), int(ls[_frame.L_ROW])
+    st, rows, n = plant.core_arrays().state.copy(), block.copy(), int(ls[0]["rows_filled"])
     for stale in (_reply(4, plant), b"\x00garbage", b""):
         assert _frame.frame_step(plant.core, stale, ls, link.key, link.sig, link.streams,
                                  block, out) == _frame.FRAME_STALE
-    assert np.array_equal(plant.core_arrays().st, st) and np.array_equal(block, rows)
-    assert ls[_frame.L_ROW] == n and plant.frame == 5
+    assert np.array_equal(plant.core_arrays().state, st)
+    assert block.tobytes() == rows.tobytes()
+    assert ls[0]["rows_filled"] == n and plant.frame == 5
     s = link.stats
     assert s.stale_replies == 1 and s.frames == 5
     assert s.counters.malformed >= 1 and s.counters.empty == 1
@@ -139,7 +145,7 @@ def test_block_full_end_and_impact_flags() -> None:
     without advancing; a plant below the surface reports impact with its row written."""
     plant, link, block = _compiled(CONFIGS["paper"], block=4)
     ls, out = link.state, link.out
-    ls[_frame.L_LAST] = 5
+    ls[0]["last_frame"] = 5
     _frame.frame_first(plant.core, ls, 0, link.key, link.sig, out)
     statuses = []
     for k in range(6):
@@ -148,16 +154,17 @@ def test_block_full_end_and_impact_flags() -> None:
         if k == 3:
             with pytest.raises(IndexError):  # a full block not written out is refused
                 _frame.frame_finish(plant.core, ls, link.key, link.sig, block, out)
-            ls[_frame.L_ROW] = 0
+            ls[0]["rows_filled"] = 0
     assert statuses == [0, 0, 0, _frame.ROWS_FULL, 0, _frame.FRAME_END]
-    assert plant.frame == 5 and ls[_frame.L_ROW] == 6 - 4
+    assert plant.frame == 5 and ls[0]["rows_filled"] == 6 - 4
     plant, link, block = _compiled(CONFIGS["paper"])
     ls = link.state
     _frame.frame_first(plant.core, ls, 0, link.key, link.sig, link.out)
-    plant.core_arrays().st[_core.S_H] = plant.core_arrays().st[_core.S_ETA] - 1.0
+    s = plant.core_arrays().state[0]
+    s["h_cal_m"] = s["eta_m"] - 1.0
     assert _frame.frame_finish(plant.core, ls, link.key, link.sig, block,
                                link.out) == _frame.FRAME_IMPACT
-    assert ls[_frame.L_ROW] == 1 and block[0, _frame.TRUTH_COLUMNS.index("h_m")] == -1.0
+    assert ls[0]["rows_filled"] == 1 and block[0]["h_m"] == -1.0
     assert plant.frame == 0
 
 
@@ -165,7 +172,7 @@ def test_lockstep_wrappers_are_the_compiled_frames() -> None:
     """PlantLockstep.offer gives the compiled frame's bytes for the same measurement."""
     plant, link, _ = _compiled(CONFIGS["noisy-head"])
     _frame.frame_first(plant.core, link.state, 3, link.key, link.sig, link.out)
-    compiled = link.out[:link.state[_frame.L_LEN]].tobytes()
+    compiled = link.out[:link.state[0]["datagram_len"]].tobytes()
     other = PlantLockstep(FRAME_US, 1, PLANT_COMPID, 1, session=7)
     assert other.offer(3, plant.measurement) == compiled
     assert other.accept(_reply(2, plant)) is None and other.stats.stale_replies == 1
@@ -193,13 +200,13 @@ def test_tlog_write_frames_is_write_datagram(tmp_path: Path) -> None:
     """The known-split and one-frame fast paths write the bytes split_frames would."""
     plant, link, _ = _compiled(CONFIGS["paper"])
     _frame.frame_first(plant.core, link.state, 0, link.key, link.sig, link.out)
-    d = link.out[:link.state[_frame.L_LEN]].tobytes()
+    d = link.out[:link.state[0]["datagram_len"]].tobytes()
     r = _reply(0, plant)
     a, b = TlogWriter(tmp_path / "a.tlog"), TlogWriter(tmp_path / "b.tlog")
     a.write_datagram(d, 123)
     a.write_datagram(r, 456)
     a.write_datagram(d + r, 789)
-    b.write_frames(d, int(link.state[_frame.L_SPLIT]), 123)
+    b.write_frames(d, int(link.state[0]["split"]), 123)
     b.write_frames(r, -1, 456)
     b.write_frames(d + r, -1, 789)
     assert a.messages == b.messages == 6

@@ -55,15 +55,13 @@ def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
     dt = frame_us * 1e-6  # the autopilot process uses the same control period
     n_frames = int(round(spec.scenario.duration_s * cfg.sensor_rate_hz))
     plant.ensure_frames(n_frames + 1)
-    p = plant.core_arrays()
     g, cst, cout = ctrl.core_arrays()
     table, h0 = spec.scenario.reference().table()
     rec = np.empty((n_frames // record_every + 1, len(SIGNALS)))
     law_cols = np.array([SIGNALS.index(f) for f in ctrl.debug_fields if f in SIGNALS],
                         dtype=np.int64)
-    steps, status, n_rec = fly_frames(
-        p.P, p.st, p.waves, p.airy, p.fixed, p.rng_sensors, p.rng_ins, g, cst, cout, table, h0,
-        n_frames, frame_us, dt, record_every, law_cols, rec)
+    steps, status, n_rec = fly_frames(plant.core, g, cst, cout, table, h0, n_frames, frame_us,
+                                      dt, record_every, law_cols, rec)
     series = {name: rec[:n_rec, i].copy() for i, name in enumerate(SIGNALS)}
     return FlightResult(spec, series, Outcome(STATUS_OUTCOMES[status]),
                         time.perf_counter() - t_wall, steps)

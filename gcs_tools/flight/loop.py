@@ -60,29 +60,29 @@ def _controller_columns(row: NDArray[np.float64], cout: NDArray[np.float64],
 
 
 @njit(cache=True)
-def fly_frames(P: NDArray[np.float64], pst: NDArray[np.float64], waves: NDArray[np.float64],
-               airy: NDArray[np.float64], fixed: NDArray[np.float64],
-               rng_sensors: np.random.Generator, rng_ins: np.random.Generator,
-               g: NDArray[np.float64], cst: NDArray[np.float64], cout: NDArray[np.float64],
-               ref_table: NDArray[np.float64], ref_h0_m: float,
+def fly_frames(core: plant.PlantCore, g: NDArray[np.float64], cst: NDArray[np.float64],
+               cout: NDArray[np.float64], ref_table: NDArray[np.float64], ref_h0_m: float,
                n_frames: int, frame_us: int, dt_s: float, record_every: int,
                law_cols: NDArray[np.int64], rec: NDArray[np.float64]) -> tuple[int, int, int]:
-    """Fly frames 0..n_frames (or to the first impact, divergence or stall); every
+    """Fly the plant ``core`` (``Plant.core``, its fixed wave made for n_frames + 1 frames)
+    frames 0..n_frames (or to the first impact, divergence or stall); every
     ``record_every``-th frame one row of ``rec`` (columns R_*; the law's ``Debug.extra``
     value j goes to column ``law_cols[j]``, the other law columns stay NaN).
 
     Returns (frames flown, plant status at the end (STATUS_OUTCOMES), rows written).
     """
-    meas = np.empty(plant.M_SIZE)
-    tru = np.empty(plant.T_SIZE)
+    cfg, pst, ring = core.config, core.state, core.ring
+    waves, airy, fixed = core.waves, core.airy, core.fixed
+    rng_sensors, rng_ins = core.rng_sensors, core.rng_ins
+    meas, tru = core.measurement, core.truth
+    m, tr, s = meas[0], tru[0], pst[0]
     n_rec = 0
     status = 0
     k = 0
     for k in range(n_frames + 1):
-        plant.plant_measure(P, pst, rng_sensors, rng_ins, meas)
-        w = sensor_values(meas[plant.M_RADAR_H], meas[plant.M_RADAR_HDOT], meas[plant.M_X],
-                          meas[plant.M_H_CAL], meas[plant.M_V], meas[plant.M_GAMMA],
-                          meas[plant.M_THETA], meas[plant.M_Q])
+        plant.plant_measure(cfg, pst, ring, rng_sensors, rng_ins, meas)
+        w = sensor_values(m.radar_h_m, m.radar_hdot_m_s, m.x_m, m.h_cal_m, m.v_m_s,
+                          m.gamma_rad, m.theta_rad, m.q_rad_s)
         t, h, hdot, v, gamma, theta, q, x, h_cal = decoded_values(
             k * frame_us, w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8])
         h_d, hdot_d, hddot_d = reference_at(ref_table, ref_h0_m, t)
@@ -90,29 +90,28 @@ def fly_frames(P: NDArray[np.float64], pst: NDArray[np.float64], waves: NDArray[
                           hddot_d, dt_s, cout)
         c0, c1 = actuator_values(cout[ctrl.O_THRUST], cout[ctrl.O_ELEVATOR])
         thrust, elevator = applied_values(c0, c1)
-        applied_t, applied_e = plant.plant_set_actuators(P, pst, thrust, elevator)
+        applied_t, applied_e = plant.plant_set_actuators(cfg, pst, thrust, elevator)
         if k % record_every == 0:
-            plant.plant_truth(P, pst, tru)
+            plant.plant_truth(cfg, pst, tru)
             row = rec[n_rec]
-            row[R_T], row[R_H], row[R_H_D] = tru[plant.T_T], tru[plant.T_H], h_d
-            row[R_H_CAL], row[R_ETA], row[R_D] = (tru[plant.T_H_CAL], tru[plant.T_ETA],
-                                                   tru[plant.T_D])
+            row[R_T], row[R_H], row[R_H_D] = tr.t_s, tr.h_m, h_d
+            row[R_H_CAL], row[R_ETA], row[R_D] = tr.h_cal_m, tr.eta_m, tr.d_m_s2
             row[R_D_HAT], row[R_NDO_GAIN] = cout[ctrl.O_D_HAT], cout[ctrl.O_NDO_GAIN]
             row[R_THRUST], row[R_ELEV] = applied_t, applied_e
-            row[R_THETA], row[R_THETA_D] = pst[plant.S_THETA], cout[ctrl.O_THETA_D]
-            row[R_Q], row[R_V] = pst[plant.S_Q], pst[plant.S_V]
-            row[R_ALPHA] = pst[plant.S_THETA] - pst[plant.S_GAMMA]
-            row[R_GAMMA] = pst[plant.S_GAMMA]
+            row[R_THETA], row[R_THETA_D] = s.theta_rad, cout[ctrl.O_THETA_D]
+            row[R_Q], row[R_V] = s.q_rad_s, s.v_m_s
+            row[R_ALPHA] = s.theta_rad - s.gamma_rad
+            row[R_GAMMA] = s.gamma_rad
             row[R_E_H], row[R_E_2U] = cout[ctrl.O_E_H], cout[ctrl.O_E_2U]
-            row[R_LYAP] = lyapunov(cout[ctrl.O_LYAP], tru[plant.T_D], cout[ctrl.O_D_HAT])
-            row[R_X], row[R_ETA_RADAR] = pst[plant.S_X], tru[plant.T_ETA_RADAR]
-            row[R_LOAD], row[R_MASK] = tru[plant.T_LOAD], tru[plant.T_MASK]
+            row[R_LYAP] = lyapunov(cout[ctrl.O_LYAP], tr.d_m_s2, cout[ctrl.O_D_HAT])
+            row[R_X], row[R_ETA_RADAR] = s.x_m, tr.eta_radar_m
+            row[R_LOAD], row[R_MASK] = tr.load_factor, tr.envelope_mask
             if row.shape[0] > R_MASK + 1:  # the controller's own columns
                 _controller_columns(row, cout, law_cols)
             n_rec += 1
-        status = plant.plant_status(P, pst)
+        status = plant.plant_status(pst)
         if status != 0:
             break
         if k < n_frames:
-            plant.plant_advance(P, pst, waves, airy, fixed, rng_ins)
+            plant.plant_advance(cfg, pst, waves, airy, fixed, rng_ins)
     return k + 1, status, n_rec

@@ -1,0 +1,50 @@
+"""What the plant reports at a frame: :class:`Measurement` (the aircraft's sensors) and
+:class:`Truth` (ground truth), and their record dtypes for the compiled core
+(sitl_plant/_core.py writes them field by field; the dtypes are made from these
+declarations, ``seaskim.layout``)."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from seaskim.layout import record_dtype
+
+
+class Measurement(NamedTuple):
+    """What the aircraft's sensors report at a frame (SI; radar NaN when no return)."""
+
+    t_s: float
+    radar_h_m: float
+    radar_hdot_m_s: float
+    x_m: float
+    h_cal_m: float
+    v_m_s: float
+    gamma_rad: float
+    theta_rad: float
+    q_rad_s: float
+
+
+class Truth(NamedTuple):
+    """Ground truth kept for logging and metrics (never sent to the controller)."""
+
+    t_s: float
+    h_m: float
+    h_cal_m: float
+    eta_m: float
+    eta_dot_m_s: float
+    eta_ddot_m_s2: float
+    d_m_s2: float
+    thrust_n: float
+    elevator_rad: float
+    eta_radar_m: float
+    """The surface the radar sees: the footprint average (= eta for a point radar)."""
+    load_factor: float
+    """n = L / (m g)."""
+    envelope_mask: int
+    """Envelope excursion bits of this frame (seaskim.envelope; 0 = inside)."""
+
+
+MEASUREMENT = record_dtype(Measurement)
+"""The record ``plant_measure`` fills (the fields of :class:`Measurement`)."""
+TRUTH = record_dtype(Truth)
+"""The record ``plant_truth`` fills (the fields of :class:`Truth`)."""
