@@ -2,7 +2,7 @@
 declaration.
 
 A compiled step reads and writes a few named bundles (``s.theta_rad``, ``c.radar.noise_std_m``)
-instead of slots of a float array (``st[S_THETA]``). Each bundle is a numpy structured dtype,
+instead of hand-numbered slots of a float array. Each bundle is a numpy structured dtype,
 which numba compiles as a record (``rec.field`` is a load or a store at a fixed offset, as an
 array slot was; records cache like any other argument type). Its layout is written once:
 either an explicit ``np.dtype([...])`` beside the code that owns it, or derived here from the

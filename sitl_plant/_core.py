@@ -40,8 +40,8 @@ Named records (numba record dtypes, ``seaskim.layout``), each written once:
 - ``ring`` (:data:`RADAR_READING`, latency + 1 of them): the radar's latency ring buffer;
 - ``m`` (``readings.MEASUREMENT``) and ``t`` (``readings.TRUTH``): the fields of
   ``Measurement`` and ``Truth``;
-- ``waves`` (5, N): rows ``W_A`` amplitude (m), ``W_OMEGA`` (rad/s), ``W_PHASE`` (rad),
-  ``W_K`` wavenumber w^2/g (rad/m), ``W_KK`` kappa k (``WaveField.components``);
+- ``waves`` (:class:`WaveComponents`, ``WaveField.components``): the sea's N components,
+  amplitude, frequency, phase, wavenumber and kappa times it, each a contiguous (N,) array;
 - ``airy``: ``footprint.airy_table`` (a dummy (2, 4) table for a point radar);
 - ``fixed`` (n_frames, 3): eta, eta_dot, eta_ddot of the fixed-point encounter at each frame,
   precomputed by ``WaveField.fixed_block`` (the phasor fast path) in 1024-frame chunks
@@ -67,6 +67,7 @@ module's cache stale when a module whose functions it compiles in changes.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, types
@@ -144,9 +145,19 @@ def ring_size(latency_frames: int) -> int:
     return latency_frames + 1
 
 
-# --- waves rows -----------------------------------------------------------------------------
-W_A, W_OMEGA, W_PHASE, W_K, W_KK = 0, 1, 2, 3, 4
-W_ROWS = 5
+# --- waves: the sea's components -----------------------------------------------------------
+class WaveComponents(NamedTuple):
+    """The sea's components as the compiled wave sum takes them (each a contiguous (N,)
+    array; ``WaveField.components`` makes them, rows of one (5, N) block)."""
+
+    amplitude_m: NDArray[np.float64]
+    omega_rad_s: NDArray[np.float64]
+    phase_rad: NDArray[np.float64]
+    k_rad_m: NDArray[np.float64]
+    """The wavenumber w^2 / g."""
+    kappa_k_rad_m: NDArray[np.float64]
+    """kappa k: the encounter's sign (+1 head, -1 following, 0 fixed) times it."""
+
 
 _PW_BLOCK = 128  # numpy's PW_BLOCKSIZE
 
@@ -221,7 +232,7 @@ def _pairwise_sum(a: NDArray[np.float64], lo: int, n: int) -> float:
 
 
 @njit(cache=True)
-def wave_point(waves: NDArray[np.float64], kappa: float, t_s: float, x_m: float,
+def wave_point(waves: WaveComponents, kappa: float, t_s: float, x_m: float,
                xdot_m_s: float, xddot_m_s2: float) -> tuple[float, float, float]:
     """The wave sum of spec section 2, once: (eta, eta_dot, eta_ddot) seen at time ``t_s`` by
     a point at ``x_m`` moving at ``xdot_m_s`` with acceleration ``xddot_m_s2`` (m, m/s, m/s^2).
@@ -230,7 +241,7 @@ def wave_point(waves: NDArray[np.float64], kappa: float, t_s: float, x_m: float,
     the path eta_dot = -sum a_i r_i sin(p_i), r_i = w_i + kappa k_i xdot,
     eta_ddot = -sum a_i r_i^2 cos(p_i) - kappa xddot sum a_i k_i sin(p_i).
     """
-    a, w, ph, kk = waves[W_A], waves[W_OMEGA], waves[W_PHASE], waves[W_KK]
+    a, w, ph, kk = waves.amplitude_m, waves.omega_rad_s, waves.phase_rad, waves.kappa_k_rad_m
     n = a.shape[0]
     ac = np.empty(n)
     as_ = np.empty(n)
@@ -248,12 +259,12 @@ def wave_point(waves: NDArray[np.float64], kappa: float, t_s: float, x_m: float,
     eta_ddot = -np.dot(ac, rate2)
     accel = kappa * xddot_m_s2
     if accel != 0.0:
-        eta_ddot = eta_ddot - accel * np.dot(as_, waves[W_K])
+        eta_ddot = eta_ddot - accel * np.dot(as_, waves.k_rad_m)
     return eta, eta_dot, eta_ddot
 
 
 @njit(cache=True)
-def wave_points(waves: NDArray[np.float64], kappa: float, t_s: NDArray[np.float64],
+def wave_points(waves: WaveComponents, kappa: float, t_s: NDArray[np.float64],
                 x_m: NDArray[np.float64], xdot_m_s: NDArray[np.float64],
                 xddot_m_s2: NDArray[np.float64], out: NDArray[np.float64]) -> None:
     """:func:`wave_point` at each of the (1-D, equally long) points; ``out`` is (n, 3)."""
@@ -300,7 +311,7 @@ def radar_reading(c: Record, h_cal_m: float, vertical_speed_m_s: float,
 
 
 @njit(cache=True)
-def _surface(c: Record, s: Record, waves: NDArray[np.float64], airy: NDArray[np.float64],
+def _surface(c: Record, s: Record, waves: WaveComponents, airy: NDArray[np.float64],
              fixed: NDArray[np.float64]) -> None:
     """The surface under the aircraft at this frame (``s.eta_*``) and the one the radar sees
     (``s.radar_eta_*``: the footprint average, sitl_plant/footprint.py, or the same point)."""
@@ -337,8 +348,8 @@ def _surface(c: Record, s: Record, waves: NDArray[np.float64], airy: NDArray[np.
         if r_max < r:
             r = r_max
         rdot, rddot = 0.0, 0.0
-    e = surface_kernel(waves[W_A], waves[W_OMEGA], waves[W_PHASE], waves[W_K], c.kappa, t,
-                       s.x_m, xdot, xddot, r, rdot, rddot, airy)
+    e = surface_kernel(waves.amplitude_m, waves.omega_rad_s, waves.phase_rad, waves.k_rad_m,
+                       c.kappa, t, s.x_m, xdot, xddot, r, rdot, rddot, airy)
     s.eta_m, s.eta_dot_m_s, s.eta_ddot_m_s2 = e[0], e[1], e[2]
     s.radar_eta_m, s.radar_eta_dot_m_s, s.radar_eta_ddot_m_s2 = e[3], e[4], e[5]
 
@@ -364,7 +375,7 @@ def _envelope(c: Record, s: Record) -> None:
 
 
 @njit(cache=True)
-def plant_init(cfg: Records, st: Records, waves: NDArray[np.float64],
+def plant_init(cfg: Records, st: Records, waves: WaveComponents,
                airy: NDArray[np.float64], fixed: NDArray[np.float64]) -> None:
     """Frame 0: trimmed level flight at the initial height (above the local surface if
     ``above_surface``: the radar then reads the initial height), timers and ring cleared."""
@@ -403,7 +414,7 @@ def plant_set_actuators(cfg: Records, st: Records, thrust_n: float,
 
 
 @njit(cache=True)
-def plant_advance(cfg: Records, st: Records, waves: NDArray[np.float64],
+def plant_advance(cfg: Records, st: Records, waves: WaveComponents,
                   airy: NDArray[np.float64], fixed: NDArray[np.float64],
                   rng_ins: np.random.Generator) -> None:
     """Integrate one frame (``substeps`` RK4 steps, actuators held) and move to the next
@@ -548,7 +559,7 @@ class PlantCore(structref.StructRefProxy):
     config: Records
     state: Records
     ring: Records
-    waves: NDArray[np.float64]
+    waves: WaveComponents
     airy: NDArray[np.float64]
     fixed: NDArray[np.float64]
     rng_sensors: np.random.Generator
@@ -564,7 +575,7 @@ structref.define_proxy(PlantCore, PlantCoreType, list(_CORE_FIELDS))
 
 @njit(cache=True)
 def make_core(config: Records, state: Records, ring: Records,
-              waves: NDArray[np.float64], airy: NDArray[np.float64],
+              waves: WaveComponents, airy: NDArray[np.float64],
               fixed: NDArray[np.float64], rng_sensors: np.random.Generator,
               rng_ins: np.random.Generator, measurement: Records,
               truth: Records) -> PlantCore:

@@ -111,7 +111,7 @@ class CoreArrays(NamedTuple):
     config: Records
     state: Records
     ring: Records
-    waves: NDArray[np.float64]
+    waves: _core.WaveComponents
     airy: NDArray[np.float64]
     fixed: NDArray[np.float64]
     rng_sensors: np.random.Generator

@@ -147,15 +147,17 @@ class WaveField:
         """Deep-water dispersion k = w^2 / g."""
         return self.omega_rad_s**2 / G_M_S2
 
-    def components(self) -> NDArray[np.float64]:
-        """The components as the compiled wave sum takes them: rows amplitude (m), omega
-        (rad/s), phase (rad), wavenumber k (rad/m), kappa k (sitl_plant/_core.py ``W_*``)."""
+    def components(self) -> _core.WaveComponents:
+        """The components as the compiled wave sum takes them (``_core.WaveComponents``:
+        amplitude (m), omega (rad/s), phase (rad), wavenumber k (rad/m), kappa k; the rows of
+        one contiguous block)."""
         comp = self.__dict__.get("_components")
         if comp is None:
             k = self.wavenumber_rad_m
-            comp = np.ascontiguousarray(np.stack(
+            block = np.ascontiguousarray(np.stack(
                 [self.amplitude_m, self.omega_rad_s, self.phase_rad, k, self.kappa * k]),
                 dtype=np.float64)
+            comp = _core.WaveComponents(*block)
             self.__dict__["_components"] = comp
         return comp
 
