@@ -16,7 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from autopilot.control import Controller
-from gcs_tools.flight.loop import STATUS_OUTCOMES, fly_frames
+from autopilot.vehicle import LAW_FIELDS
+from gcs_tools.flight.loop import N_NAMED, ROW, STATUS_OUTCOMES, fly_frames
 from gcs_tools.flight.metrics import flight_metrics
 from gcs_tools.flight.records import SIGNALS
 from gcs_tools.flight.spec import FlightSpec
@@ -57,11 +58,12 @@ def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
     plant.ensure_frames(n_frames + 1)
     g, cst, cout = ctrl.core_arrays()
     table, h0 = spec.scenario.reference().table()
-    rec = np.empty((n_frames // record_every + 1, len(SIGNALS)))
-    law_cols = np.array([SIGNALS.index(f) for f in ctrl.debug_fields if f in SIGNALS],
+    rec = np.empty(n_frames // record_every + 1, ROW)
+    law_cols = np.array([LAW_FIELDS.index(f) for f in ctrl.debug_fields if f in LAW_FIELDS],
                         dtype=np.int64)
     steps, status, n_rec = fly_frames(plant.core, g, cst, cout, table, h0, n_frames, frame_us,
                                       dt, record_every, law_cols, rec)
-    series = {name: rec[:n_rec, i].copy() for i, name in enumerate(SIGNALS)}
+    series = {name: rec[name][:n_rec].copy() for name in SIGNALS[:N_NAMED]} | {
+        name: rec["law"][:n_rec, i].copy() for i, name in enumerate(LAW_FIELDS)}
     return FlightResult(spec, series, Outcome(STATUS_OUTCOMES[status]),
                         time.perf_counter() - t_wall, steps)

@@ -24,8 +24,11 @@ import seaskim.envelope
 import sitl_plant.footprint
 from autopilot.laws import _core as ctrl
 from autopilot.reference import reference_at
+from autopilot.vehicle import LAW_FIELDS
 from gcs_tools.flight.metrics import lyapunov
+from gcs_tools.flight.records import SIGNALS
 from seaskim._jit import cache_depends_on
+from seaskim.layout import Record, Records
 from seaskim.wire import actuator_values, applied_values, decoded_values, sensor_values
 from sitl_plant import _core as plant
 
@@ -34,40 +37,42 @@ cache_depends_on(__file__, *ctrl.DEPENDENCIES, plant.__file__, seaskim._kernels.
                  *(f.py_func.__code__.co_filename for f in (reference_at, lyapunov,
                                                             sensor_values)))
 
-# record columns (gcs_tools.flight.records.SIGNALS, in order)
-(R_T, R_H, R_H_D, R_H_CAL, R_ETA, R_D, R_D_HAT, R_NDO_GAIN, R_THRUST, R_ELEV, R_THETA,
- R_THETA_D, R_Q, R_V, R_ALPHA, R_GAMMA, R_E_H, R_E_2U, R_LYAP, R_X, R_ETA_RADAR, R_LOAD,
- R_MASK, R_RADAR_VALID, R_HEIGHT_MODE, R_ETA_EST, R_ETA_MEAN, R_HS_EST) = range(28)
-R_LAW = 28
-"""The first of the law-field columns (``autopilot.vehicle.LAW_FIELDS``)."""
+N_NAMED = len(SIGNALS) - len(LAW_FIELDS)
+"""SIGNALS before the law fields (``autopilot.vehicle.LAW_FIELDS``, its last columns)."""
+assert SIGNALS[N_NAMED:] == LAW_FIELDS
+ROW = np.dtype([*((name, np.float64) for name in SIGNALS[:N_NAMED]),
+                ("law", np.float64, (len(LAW_FIELDS),))])
+"""One record row: a field per SIGNALS name, then the law fields as one array ``law`` (a row
+of floats in SIGNALS order, as a (n, len(SIGNALS)) float64 block's)."""
 
 STATUS_OUTCOMES = ("completed", "impact", "diverged", "envelope")
 """``plant_status`` values 0-3 as :class:`seaskim.outcomes.Outcome` values."""
 
 
 @njit(cache=True)
-def _controller_columns(row: NDArray[np.float64], cout: NDArray[np.float64],
+def _controller_columns(row: Record, cout: NDArray[np.float64],
                         law_cols: NDArray[np.int64]) -> None:
-    """The facade's step values and the law's ``Debug.extra`` (value j to column
-    ``law_cols[j]``; the other law columns NaN)."""
-    row[R_RADAR_VALID] = cout[ctrl.O_RADAR_VALID]
-    row[R_HEIGHT_MODE] = cout[ctrl.O_HEIGHT_MODE]
-    row[R_ETA_EST], row[R_ETA_MEAN] = cout[ctrl.O_ETA_EST], cout[ctrl.O_ETA_MEAN]
-    row[R_HS_EST] = cout[ctrl.O_HS_EST]
-    row[R_LAW:] = np.nan
+    """The facade's step values and the law's ``Debug.extra`` (value j to ``row.law``'s
+    ``law_cols[j]``; the other law fields NaN)."""
+    row.radar_valid = cout[ctrl.O_RADAR_VALID]
+    row.height_mode = cout[ctrl.O_HEIGHT_MODE]
+    row.eta_est_m, row.eta_mean_m = cout[ctrl.O_ETA_EST], cout[ctrl.O_ETA_MEAN]
+    row.hs_est_m = cout[ctrl.O_HS_EST]
+    law = row.law
+    law[:] = np.nan
     for j in range(int(cout[ctrl.O_N_EXTRA])):
-        row[law_cols[j]] = cout[ctrl.O_EXTRA + j]
+        law[law_cols[j]] = cout[ctrl.O_EXTRA + j]
 
 
 @njit(cache=True)
 def fly_frames(core: plant.PlantCore, g: NDArray[np.float64], cst: NDArray[np.float64],
                cout: NDArray[np.float64], ref_table: NDArray[np.float64], ref_h0_m: float,
                n_frames: int, frame_us: int, dt_s: float, record_every: int,
-               law_cols: NDArray[np.int64], rec: NDArray[np.float64]) -> tuple[int, int, int]:
+               law_cols: NDArray[np.int64], rec: Records) -> tuple[int, int, int]:
     """Fly the plant ``core`` (``Plant.core``, its fixed wave made for n_frames + 1 frames)
     frames 0..n_frames (or to the first impact, divergence or stall); every
-    ``record_every``-th frame one row of ``rec`` (columns R_*; the law's ``Debug.extra``
-    value j goes to column ``law_cols[j]``, the other law columns stay NaN).
+    ``record_every``-th frame one :data:`ROW` record of ``rec`` (the law's ``Debug.extra``
+    value j goes to ``row.law[law_cols[j]]``, the other law fields are NaN).
 
     Returns (frames flown, plant status at the end (STATUS_OUTCOMES), rows written).
     """
@@ -94,20 +99,19 @@ def fly_frames(core: plant.PlantCore, g: NDArray[np.float64], cst: NDArray[np.fl
         if k % record_every == 0:
             plant.plant_truth(cfg, pst, tru)
             row = rec[n_rec]
-            row[R_T], row[R_H], row[R_H_D] = tr.t_s, tr.h_m, h_d
-            row[R_H_CAL], row[R_ETA], row[R_D] = tr.h_cal_m, tr.eta_m, tr.d_m_s2
-            row[R_D_HAT], row[R_NDO_GAIN] = cout[ctrl.O_D_HAT], cout[ctrl.O_NDO_GAIN]
-            row[R_THRUST], row[R_ELEV] = applied_t, applied_e
-            row[R_THETA], row[R_THETA_D] = s.theta_rad, cout[ctrl.O_THETA_D]
-            row[R_Q], row[R_V] = s.q_rad_s, s.v_m_s
-            row[R_ALPHA] = s.theta_rad - s.gamma_rad
-            row[R_GAMMA] = s.gamma_rad
-            row[R_E_H], row[R_E_2U] = cout[ctrl.O_E_H], cout[ctrl.O_E_2U]
-            row[R_LYAP] = lyapunov(cout[ctrl.O_LYAP], tr.d_m_s2, cout[ctrl.O_D_HAT])
-            row[R_X], row[R_ETA_RADAR] = s.x_m, tr.eta_radar_m
-            row[R_LOAD], row[R_MASK] = tr.load_factor, tr.envelope_mask
-            if row.shape[0] > R_MASK + 1:  # the controller's own columns
-                _controller_columns(row, cout, law_cols)
+            row.t_s, row.h_m, row.h_d_m = tr.t_s, tr.h_m, h_d
+            row.h_cal_m, row.eta_m, row.d_m_s2 = tr.h_cal_m, tr.eta_m, tr.d_m_s2
+            row.d_hat_m_s2, row.ndo_gain = cout[ctrl.O_D_HAT], cout[ctrl.O_NDO_GAIN]
+            row.thrust_n, row.elevator_rad = applied_t, applied_e
+            row.theta_rad, row.theta_d_rad = s.theta_rad, cout[ctrl.O_THETA_D]
+            row.q_rad_s, row.v_m_s = s.q_rad_s, s.v_m_s
+            row.alpha_rad = s.theta_rad - s.gamma_rad
+            row.gamma_rad = s.gamma_rad
+            row.e_h_m, row.e_2u_m_s = cout[ctrl.O_E_H], cout[ctrl.O_E_2U]
+            row.lyapunov = lyapunov(cout[ctrl.O_LYAP], tr.d_m_s2, cout[ctrl.O_D_HAT])
+            row.x_m, row.eta_radar_m = s.x_m, tr.eta_radar_m
+            row.load_factor, row.envelope_mask = tr.load_factor, tr.envelope_mask
+            _controller_columns(row, cout, law_cols)
             n_rec += 1
         status = plant.plant_status(pst)
         if status != 0:
