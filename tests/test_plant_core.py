@@ -163,3 +163,49 @@ def test_wave_sum_has_numpys_bits(encounter: str, n: int) -> None:
         want = (ac.sum(), -(as_ @ rate), -(ac @ (rate * rate)) - w.kappa * xdd * (as_ @ k)
                 if w.kappa * xdd != 0.0 else -(ac @ (rate * rate)))
         assert w.at(t, x, xd, xdd) == want
+
+
+def test_the_records_are_their_declarations() -> None:
+    """Each record is laid out from its one declaration: the state starts with State's
+    fields, Measurement and Truth give theirs, the radar/INS/envelope/trim settings are
+    their dataclasses' fields; bools and counters are bool and int64 fields."""
+    from seaskim.airframe import State, Trim
+    from seaskim.envelope import EnvelopeLimits
+    from seaskim.layout import field_names
+    from sitl_plant.plant import Measurement, Truth
+    from sitl_plant.readings import MEASUREMENT, TRUTH
+
+    assert _core.STATE.names[:len(State._fields)] == State._fields
+    assert MEASUREMENT.names == Measurement._fields and TRUTH.names == Truth._fields
+    assert TRUTH["envelope_mask"] == np.int64 and _core.STATE["stalled"] == np.bool_
+    for name, decl in (("radar", AltimeterParams), ("ins", InsParams),
+                       ("envelope", EnvelopeLimits), ("trim", Trim)):
+        assert _core.CONFIG[name].names == field_names(decl), name
+    plant = Plant(CONFIGS["paper-fixed-noisy"])
+    c = plant.core_arrays().config[0]
+    assert c["radar"]["noise_std_m"] == 0.05 and c["ins"]["h_noise_std_m"] == 0.02
+    assert c["latency_frames"] == 3 and not c["radar_ideal"] and c["fixed_encounter"]
+    assert tuple(c["airframe_k"]) == plant.config.airframe.kernel_constants
+    truth = plant.truth()
+    assert type(truth.envelope_mask) is int and truth == Truth(*plant.truth())
+
+
+def test_record_dtype_takes_scalar_fields_only() -> None:
+    from typing import NamedTuple
+
+    from seaskim.layout import record_dtype
+
+    class Good(NamedTuple):
+        a_m: float
+        n: int
+        on: bool
+
+    class Bad(NamedTuple):
+        name: str
+
+    assert record_dtype(Good) == np.dtype([("a_m", np.float64), ("n", np.int64),
+                                           ("on", np.bool_)], align=True)
+    with pytest.raises(TypeError, match="Bad.name"):
+        record_dtype(Bad)
+    with pytest.raises(TypeError, match="neither"):
+        record_dtype(int)

@@ -181,6 +181,18 @@ def test_lockstep_wrappers_are_the_compiled_frames() -> None:
     assert a is not None and got == wire.decode_actuators(a)
 
 
+def test_truth_rows_are_the_columns_on_the_blocks_memory() -> None:
+    """The truth-row records are TRUTH_COLUMNS, one float64 each, on the record file's
+    block itself: a field written is the block's column; the link's codec counts are named
+    as wire's (the C_* order)."""
+    block = np.zeros((3, _frame.N_TRUTH))
+    rows = _frame.truth_rows(block)
+    assert rows.dtype.names == _frame.TRUTH_COLUMNS and rows.shape == (3,)
+    rows[1]["h_m"] = 7.0
+    assert block[1, _frame.TRUTH_COLUMNS.index("h_m")] == 7.0
+    assert _frame.LINK["counts"].names == wire._COUNTER_FIELDS
+
+
 def test_truth_block_reads_back_and_flushes_by_rows(tmp_path: Path) -> None:
     """Rows written as a block read back as written; a block of 256 rows is on disk before
     close (the flush waits for 256 rows, not 256 calls)."""
