@@ -15,8 +15,8 @@ them in a loop on the very arrays :meth:`sitl_plant.plant.Plant.core_arrays` ret
   (0 flying, 1 impact, 2 diverged, 3 envelope stall, checked in that order) and its parts
   :func:`impacted`, :func:`diverged`, :func:`stalled`.
 
-Signatures (``cfg``, ``st``, ``m``, ``t``: 1-element record arrays; the others float64,
-C-contiguous)::
+Signatures (``cfg``, ``st``, ``m``, ``t``: 1-element record arrays, ``ring`` a record array,
+``waves`` a tuple of arrays; the other arrays float64, C-contiguous)::
 
     plant_init(cfg, st, waves, airy, fixed) -> None
     plant_measure(cfg, st, ring, rng_sensors, rng_ins, m) -> None   # m[0]: a MEASUREMENT
@@ -378,7 +378,8 @@ def _envelope(c: Record, s: Record) -> None:
 def plant_init(cfg: Records, st: Records, waves: WaveComponents,
                airy: NDArray[np.float64], fixed: NDArray[np.float64]) -> None:
     """Frame 0: trimmed level flight at the initial height (above the local surface if
-    ``above_surface``: the radar then reads the initial height), timers and ring cleared."""
+    ``above_surface``: the radar then reads the initial height), timers cleared and the
+    radar's ring emptied (its counters: a slot is written before it is read)."""
     c, s = cfg[0], st[0]
     st.view(np.uint8)[:] = 0  # every field 0 (False)
     s.h_cal_m = c.initial_height_m
