@@ -130,17 +130,19 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     # frame's replies (each with its receive time) are written after the next frame's
     # sensors are sent, while the autopilot computes (off the lockstep's critical path).
     core, ls, buf = plant.core, link.state, link.out
-    lsr = ls[0]  # its record (fields by name, on the same memory)
+    # the fields the loop reads, as 1-element views of ls (by name, at an array's speed: a
+    # field of a numpy record scalar takes ~0.3 us longer to read)
+    datagram_len, split, rows_filled = ls["datagram_len"], ls["split"], ls["rows_filled"]
     key, sig, streams = link.key, link.sig, link.streams
-    lsr["last_frame"] = n_frames
+    ls["last_frame"] = n_frames
     rows = (_frame.truth_rows(truth.row_block(ROW_BLOCK)) if truth is not None
             else _NO_ROWS)
     pending_replies: list[tuple[bytes, int]] = []
 
     def write_rows() -> None:  # the truth block's filled rows
-        if truth is not None and lsr["rows_filled"]:
-            truth.write_block(int(lsr["rows_filled"]))
-        lsr["rows_filled"] = 0
+        if truth is not None and rows_filled[0]:
+            truth.write_block(int(rows_filled[0]))
+        rows_filled[0] = 0
 
     def write_pending() -> None:
         if tlog is not None:
@@ -160,7 +162,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
                 pass  # nobody on the autopilot's port (yet, or any more): link-loss rules
 
     def datagram_out() -> bytes:  # the frame in flight's datagram
-        return buf[:lsr["datagram_len"]].tobytes()
+        return buf[:datagram_len[0]].tobytes()
 
     frame_step = fast_entry(_frame.frame_step, core, b"", ls, key, sig, streams, rows, buf)
 
@@ -193,7 +195,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
             if tlog is not None:  # the last frame's replies, then this datagram
                 if pending_replies:
                     write_pending()
-                tlog.write_frames(datagram, int(lsr["split"]))
+                tlog.write_frames(datagram, int(split[0]))
             deadline = t_wall0 + (k + 1) * frame_wall_s if opts.speed else None
             status = _frame.FRAME_STALE
             sent_at = t_send
