@@ -43,8 +43,8 @@ Named records (numba record dtypes, ``seaskim.layout``), each written once:
 - ``waves`` (:class:`WaveComponents`, ``WaveField.components``): the sea's N components,
   amplitude, frequency, phase, wavenumber and kappa times it, each a contiguous (N,) array;
 - ``airy``: ``footprint.airy_table`` (a dummy (2, 4) table for a point radar);
-- ``fixed`` (n_frames, 3): eta, eta_dot, eta_ddot of the fixed-point encounter at each frame,
-  precomputed by ``WaveField.fixed_block`` (the phasor fast path) in 1024-frame chunks
+- ``fixed`` (n_frames :data:`FIXED_WAVE` records): the fixed-point encounter's surface at
+  each frame, precomputed by ``WaveField.fixed_block`` (the phasor fast path) in 1024-frame chunks
   (``Plant.ensure_frames``); empty for moving encounters or a beam > 0;
 - ``rng_sensors``, ``rng_ins``: numpy Generators (numba draws their very streams).
 
@@ -138,6 +138,10 @@ STATE = np.dtype([
 
 RADAR_READING = np.dtype([("h_m", np.float64), ("hdot_m_s", np.float64)], align=True)
 """One slot of the radar's latency ring (``ring``: latency + 1 of them)."""
+
+FIXED_WAVE = np.dtype([("eta_m", np.float64), ("eta_dot_m_s", np.float64),
+                       ("eta_ddot_m_s2", np.float64)], align=True)
+"""The fixed-point encounter's surface at one frame (``fixed``: a record a frame)."""
 
 
 def ring_size(latency_frames: int) -> int:
@@ -312,7 +316,7 @@ def radar_reading(c: Record, h_cal_m: float, vertical_speed_m_s: float,
 
 @njit(cache=True)
 def _surface(c: Record, s: Record, waves: WaveComponents, airy: NDArray[np.float64],
-             fixed: NDArray[np.float64]) -> None:
+             fixed: Records) -> None:
     """The surface under the aircraft at this frame (``s.eta_*``) and the one the radar sees
     (``s.radar_eta_*``: the footprint average, sitl_plant/footprint.py, or the same point)."""
     frame = s.frame
@@ -320,24 +324,25 @@ def _surface(c: Record, s: Record, waves: WaveComponents, airy: NDArray[np.float
         if frame >= fixed.shape[0]:
             raise IndexError("fixed-encounter wave not precomputed this far "
                              "(Plant.ensure_frames)")
-        e0, e1, e2 = fixed[frame, 0], fixed[frame, 1], fixed[frame, 2]
+        f = fixed[frame]
+        e0, e1, e2 = f.eta_m, f.eta_dot_m_s, f.eta_ddot_m_s2
         s.eta_m, s.eta_dot_m_s, s.eta_ddot_m_s2 = e0, e1, e2
         s.radar_eta_m, s.radar_eta_dot_m_s, s.radar_eta_ddot_m_s2 = e0, e1, e2
         return
     t = frame * c.frame_dt_s
     v, gamma = s.v_m_s, s.gamma_rad
-    d = derivative(v, gamma, s.theta_rad, s.q_rad_s, s.thrust_n, s.elevator_rad,
-                   _kernel_constants(c))
+    _, _, vdot, gamma_dot, _, _ = derivative(v, gamma, s.theta_rad, s.q_rad_s, s.thrust_n,
+                                             s.elevator_rad, _kernel_constants(c))
     cg, sg = math.cos(gamma), math.sin(gamma)
     xdot = v * cg
-    xddot = d[2] * cg - v * sg * d[3]
+    xddot = vdot * cg - v * sg * gamma_dot
     if not c.footprint:  # a point radar on a moving encounter
         e0, e1, e2 = wave_point(waves, c.kappa, t, s.x_m, xdot, xddot)
         s.eta_m, s.eta_dot_m_s, s.eta_ddot_m_s2 = e0, e1, e2
         s.radar_eta_m, s.radar_eta_dot_m_s, s.radar_eta_ddot_m_s2 = e0, e1, e2
         return
     # the footprint's radius r = h_cal tan(beta/2) moves with the height above mean sea level
-    vdot_sin = d[2] * sg + v * cg * d[3]  # d/dt (V sin(gamma))
+    vdot_sin = vdot * sg + v * cg * gamma_dot  # d/dt (V sin(gamma))
     tan_half, r_max = c.tan_half_beam, c.footprint_r_max_m
     r = s.h_cal_m * tan_half
     if 0.0 < r < r_max:
@@ -348,10 +353,10 @@ def _surface(c: Record, s: Record, waves: WaveComponents, airy: NDArray[np.float
         if r_max < r:
             r = r_max
         rdot, rddot = 0.0, 0.0
-    e = surface_kernel(waves.amplitude_m, waves.omega_rad_s, waves.phase_rad, waves.k_rad_m,
-                       c.kappa, t, s.x_m, xdot, xddot, r, rdot, rddot, airy)
-    s.eta_m, s.eta_dot_m_s, s.eta_ddot_m_s2 = e[0], e[1], e[2]
-    s.radar_eta_m, s.radar_eta_dot_m_s, s.radar_eta_ddot_m_s2 = e[3], e[4], e[5]
+    (s.eta_m, s.eta_dot_m_s, s.eta_ddot_m_s2, s.radar_eta_m, s.radar_eta_dot_m_s,
+     s.radar_eta_ddot_m_s2) = surface_kernel(waves.amplitude_m, waves.omega_rad_s,
+                                             waves.phase_rad, waves.k_rad_m, c.kappa, t, s.x_m,
+                                             xdot, xddot, r, rdot, rddot, airy)
 
 
 @njit(cache=True)
@@ -376,7 +381,7 @@ def _envelope(c: Record, s: Record) -> None:
 
 @njit(cache=True)
 def plant_init(cfg: Records, st: Records, waves: WaveComponents,
-               airy: NDArray[np.float64], fixed: NDArray[np.float64]) -> None:
+               airy: NDArray[np.float64], fixed: Records) -> None:
     """Frame 0: trimmed level flight at the initial height (above the local surface if
     ``above_surface``: the radar then reads the initial height), timers cleared and the
     radar's ring emptied (its counters: a slot is written before it is read)."""
@@ -416,7 +421,7 @@ def plant_set_actuators(cfg: Records, st: Records, thrust_n: float,
 
 @njit(cache=True)
 def plant_advance(cfg: Records, st: Records, waves: WaveComponents,
-                  airy: NDArray[np.float64], fixed: NDArray[np.float64],
+                  airy: NDArray[np.float64], fixed: Records,
                   rng_ins: np.random.Generator) -> None:
     """Integrate one frame (``substeps`` RK4 steps, actuators held) and move to the next
     frame: its surface, envelope step and INS bias step (``b += sigma_drift sqrt(dt) N(0, 1)``)."""
@@ -562,7 +567,7 @@ class PlantCore(structref.StructRefProxy):
     ring: Records
     waves: WaveComponents
     airy: NDArray[np.float64]
-    fixed: NDArray[np.float64]
+    fixed: Records
     rng_sensors: np.random.Generator
     rng_ins: np.random.Generator
     measurement: Records
@@ -577,7 +582,7 @@ structref.define_proxy(PlantCore, PlantCoreType, list(_CORE_FIELDS))
 @njit(cache=True)
 def make_core(config: Records, state: Records, ring: Records,
               waves: WaveComponents, airy: NDArray[np.float64],
-              fixed: NDArray[np.float64], rng_sensors: np.random.Generator,
+              fixed: Records, rng_sensors: np.random.Generator,
               rng_ins: np.random.Generator, measurement: Records,
               truth: Records) -> PlantCore:
     """A :class:`PlantCore` on these very arrays and Generators (no copies)."""
@@ -586,7 +591,7 @@ def make_core(config: Records, state: Records, ring: Records,
 
 
 @njit(cache=True)
-def core_set_fixed(c: PlantCore, fixed: NDArray[np.float64]) -> None:
+def core_set_fixed(c: PlantCore, fixed: Records) -> None:
     """Point the core at a longer ``fixed`` table."""
     c.fixed = fixed
 

@@ -113,7 +113,7 @@ class CoreArrays(NamedTuple):
     ring: Records
     waves: _core.WaveComponents
     airy: NDArray[np.float64]
-    fixed: NDArray[np.float64]
+    fixed: Records
     rng_sensors: np.random.Generator
     rng_ins: np.random.Generator
 
@@ -170,7 +170,7 @@ class Plant:
         else:
             self._airy = np.zeros((2, 4))
         self._fixed_point = config.encounter == "fixed" and alt.beam_rad == 0.0
-        self._fixed_buf = np.zeros((0, 3))
+        self._fixed_buf = np.zeros(0, _core.FIXED_WAVE)
         self._fixed_rows = 0
         self._out_m = np.zeros(1, MEASUREMENT)
         self._out_t = np.zeros(1, TRUTH)
@@ -187,7 +187,7 @@ class Plant:
             return
         rows = -(-n // _FIXED_CHUNK) * _FIXED_CHUNK
         if rows > self._fixed_buf.shape[0]:  # grow by doubling (the SITL flies unbounded)
-            buf = np.zeros((max(rows, 2 * self._fixed_buf.shape[0]), 3))
+            buf = np.zeros(max(rows, 2 * self._fixed_buf.shape[0]), _core.FIXED_WAVE)
             buf[:self._fixed_rows] = self._fixed_buf[:self._fixed_rows]
             self._fixed_buf = buf
         dt = self.config.frame_dt_s
@@ -196,8 +196,8 @@ class Plant:
         with threadpool_limits(1, user_api="blas"):
             for base in range(self._fixed_rows, rows, _FIXED_CHUNK):
                 block = self.waves.fixed_block(base * dt, dt, _FIXED_CHUNK)
-                for col in range(3):
-                    self._fixed_buf[base:base + _FIXED_CHUNK, col] = block[col]
+                for name, values in zip(_core.FIXED_WAVE.names or (), block, strict=True):
+                    self._fixed_buf[name][base:base + _FIXED_CHUNK] = values
         self._fixed_rows = rows
         _core.core_set_fixed(self._core, self._fixed_buf[:rows])
 

@@ -95,10 +95,12 @@ def test_fixed_table_is_the_phasor_block_chunk_by_chunk() -> None:
     plant = Plant(PlantConfig(seed=6))
     plant.ensure_frames(2500)
     fixed, w, dt = plant.core_arrays().fixed, plant.waves, plant.config.frame_dt_s
-    assert fixed.shape == (3072, 3)
+    assert fixed.shape == (3072,)
     for base in (0, 1024, 2048):
-        block = np.stack(w.fixed_block(base * dt, dt, 1024), axis=1)
-        assert np.array_equal(fixed[base:base + 1024], block)
+        eta, eta_dot, eta_ddot = w.fixed_block(base * dt, dt, 1024)
+        got = fixed[base:base + 1024]
+        assert np.array_equal(got["eta_m"], eta) and np.array_equal(got["eta_dot_m_s"], eta_dot)
+        assert np.array_equal(got["eta_ddot_m_s2"], eta_ddot)
 
 
 def test_a_frame_past_the_fixed_table_is_refused() -> None:
