@@ -1,7 +1,8 @@
 """Before and after, side by side in one run: in-process RTF and lockstep rtf_100hz of an older
 revision and of this tree, alternated round by round so that load drifts hit both alike.
 
-    .venv/bin/python benchmarks/before_after.py [--ref 5e9a938] [--rounds 3] [--json FILE]
+    .venv/bin/python benchmarks/before_after.py [--ref 5e9a938] [--rounds 3] [--repeats 1]
+        [--json FILE]
 
 The older revision is checked out in a temporary git worktree and run with the same venv
 (its packages first on PYTHONPATH). Cases (median wall over rounds):
@@ -27,12 +28,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 _FLY = """
-import json, sys, time
+import json, statistics, sys, time
 from gcs_tools.flight import FlightSpec, fly
 kw = json.loads(sys.argv[1])
 spec = FlightSpec(**kw)
 fly(spec.with_(scenario=type(spec.scenario)(duration_s=5.0)))  # compile / warm up
-t = time.perf_counter(); r = fly(spec); wall = time.perf_counter() - t
+walls = []
+for _ in range(int(sys.argv[2])):
+    t = time.perf_counter(); r = fly(spec); walls.append(time.perf_counter() - t)
+wall = statistics.median(walls)
 print(json.dumps({"wall_s": wall, "rtf": float(r.series["t_s"][-1]) / wall}))
 """
 
@@ -51,9 +55,10 @@ def _env(tree: Path) -> dict[str, str]:
             "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def fly_once(tree: Path, kw: dict[str, object]) -> dict[str, float]:
-    out = subprocess.run([sys.executable, "-c", _FLY, json.dumps(kw)], cwd=tree, env=_env(tree),
-                         capture_output=True, text=True, check=True)
+def fly_once(tree: Path, kw: dict[str, object], repeats: int = 1) -> dict[str, float]:
+    """One process: a warm-up flight, then ``repeats`` flights of ``kw`` (their median wall)."""
+    out = subprocess.run([sys.executable, "-c", _FLY, json.dumps(kw), str(repeats)], cwd=tree,
+                         env=_env(tree), capture_output=True, text=True, check=True)
     return dict(json.loads(out.stdout.strip().splitlines()[-1]))
 
 
@@ -72,6 +77,9 @@ def main() -> None:
                     help="measure this revision instead of the working tree (checked out the "
                          "same way); its FlightSpec may lack the newer cases' fields")
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=1,
+                    help="in-process flights per process, their median wall (default 1; a "
+                         "paper flight is ~60 ms of wall, so a busy machine may want more)")
     ap.add_argument("--duration", type=float, default=708.0,
                     help="simulated seconds of each lockstep flight (default 708)")
     ap.add_argument("--json", type=Path, default=ROOT / "benchmarks/results/before_after.json")
@@ -93,7 +101,8 @@ def main() -> None:
                     tree = trees[side]
                     for name, (kw, on_old) in CASES.items():
                         if on_old or (side == "after" and args.after is None):
-                            rtf[side].setdefault(name, []).append(fly_once(tree, kw)["rtf"])
+                            rtf[side].setdefault(name, []).append(
+                                fly_once(tree, kw, args.repeats)["rtf"])
                     rtf[side].setdefault("lockstep", []).append(
                         lockstep_once(tree, args.duration))
                 print(f"round {rnd + 1}/{args.rounds} done", file=sys.stderr, flush=True)
@@ -102,6 +111,7 @@ def main() -> None:
                 subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
                                 str(tree)], check=False)
     result = {"ref": args.ref, "after": args.after or "working tree", "rounds": args.rounds,
+              "repeats": args.repeats,
               "lockstep_duration_s": args.duration,
               "rtf": rtf,
               "median": {side: {k: statistics.median(v) for k, v in d.items()}
