@@ -15,6 +15,7 @@ from sitl_plant import _core
 from sitl_plant.altimeter import AltimeterParams
 from sitl_plant.ins import InsParams
 from sitl_plant.plant import Plant, PlantConfig
+from sitl_plant.readings import MEASUREMENT, TRUTH
 from sitl_plant.waves import sea_state
 
 NOISY = dict(altimeter=AltimeterParams(noise_std_m=0.05, rate_noise_std_m_s=0.1, bias_m=0.02,
@@ -35,22 +36,18 @@ def _command(k: int, thrust0: float, elevator0: float) -> tuple[float, float]:
 
 
 @njit
-def _fly_compiled(P, st, waves, airy, fixed, rng_sensors, rng_ins, n, thrust0, elevator0,
-                  rows):
-    """A runner in compiled code: the frames of the Plant methods, row by row."""
-    m = np.empty(_core.M_SIZE)
-    tr = np.empty(_core.T_SIZE)
+def _fly_compiled(cfg, st, ring, waves, airy, fixed, rng_sensors, rng_ins, n, thrust0,
+                  elevator0, meas, tru, applied, status):
+    """A runner in compiled code: the frames of the Plant methods, row by row (``meas``,
+    ``tru``: a Measurement and a Truth record a frame)."""
     for k in range(n):
-        _core.plant_measure(P, st, rng_sensors, rng_ins, m)
+        _core.plant_measure(cfg, st, ring, rng_sensors, rng_ins, meas[k:k + 1])
         thrust = thrust0 + 40.0 * math.sin(0.013 * k)
         elevator = elevator0 - 0.02 * math.cos(0.007 * k)
-        applied = _core.plant_set_actuators(P, st, thrust, elevator)
-        _core.plant_truth(P, st, tr)
-        rows[k, :_core.M_SIZE] = m
-        rows[k, _core.M_SIZE:_core.M_SIZE + _core.T_SIZE] = tr
-        rows[k, -3], rows[k, -2] = applied
-        rows[k, -1] = _core.plant_status(P, st)
-        _core.plant_advance(P, st, waves, airy, fixed, rng_ins)
+        applied[k, 0], applied[k, 1] = _core.plant_set_actuators(cfg, st, thrust, elevator)
+        _core.plant_truth(cfg, st, tru[k:k + 1])
+        status[k] = _core.plant_status(st)
+        _core.plant_advance(cfg, st, waves, airy, fixed, rng_ins)
 
 
 def _fly_methods(plant: Plant, n: int) -> np.ndarray:
@@ -75,9 +72,13 @@ def test_compiled_runner_gives_the_plant_methods_frames(name: str) -> None:
     plant = Plant(cfg)
     plant.ensure_frames(N_FRAMES + 1)
     a = plant.core_arrays()
-    rows = np.zeros((N_FRAMES, _core.M_SIZE + _core.T_SIZE + 3))
-    _fly_compiled(a.P, a.st, a.waves, a.airy, a.fixed, a.rng_sensors, a.rng_ins, N_FRAMES,
-                  plant.trim.thrust_n, plant.trim.elevator_rad, rows)
+    meas, tru = np.zeros(N_FRAMES, MEASUREMENT), np.zeros(N_FRAMES, TRUTH)
+    applied, status = np.zeros((N_FRAMES, 2)), np.zeros(N_FRAMES)
+    _fly_compiled(a.config, a.state, a.ring, a.waves, a.airy, a.fixed, a.rng_sensors,
+                  a.rng_ins, N_FRAMES, plant.trim.thrust_n, plant.trim.elevator_rad, meas, tru,
+                  applied, status)
+    rows = np.array([(*m, *t, *ap, st) for m, t, ap, st in zip(
+        meas.tolist(), tru.tolist(), applied.tolist(), status.tolist(), strict=True)])
     assert np.array_equal(rows, want, equal_nan=True)
     if name.endswith("noisy"):
         assert np.isnan(want[:, 1]).any() and np.isfinite(want[:, 1]).any()  # dropouts
@@ -94,18 +95,20 @@ def test_fixed_table_is_the_phasor_block_chunk_by_chunk() -> None:
     plant = Plant(PlantConfig(seed=6))
     plant.ensure_frames(2500)
     fixed, w, dt = plant.core_arrays().fixed, plant.waves, plant.config.frame_dt_s
-    assert fixed.shape == (3072, 3)
+    assert fixed.shape == (3072,)
     for base in (0, 1024, 2048):
-        block = np.stack(w.fixed_block(base * dt, dt, 1024), axis=1)
-        assert np.array_equal(fixed[base:base + 1024], block)
+        eta, eta_dot, eta_ddot = w.fixed_block(base * dt, dt, 1024)
+        got = fixed[base:base + 1024]
+        assert np.array_equal(got["eta_m"], eta) and np.array_equal(got["eta_dot_m_s"], eta_dot)
+        assert np.array_equal(got["eta_ddot_m_s2"], eta_ddot)
 
 
 def test_a_frame_past_the_fixed_table_is_refused() -> None:
     plant = Plant(PlantConfig())
     a = plant.core_arrays()
-    a.st[_core.S_FRAME] = a.fixed.shape[0] - 1.0
+    a.state[0]["frame"] = a.fixed.shape[0] - 1
     with pytest.raises(IndexError, match="ensure_frames"):
-        _core.plant_advance(a.P, a.st, a.waves, a.airy, a.fixed, a.rng_ins)
+        _core.plant_advance(a.config, a.state, a.waves, a.airy, a.fixed, a.rng_ins)
 
 
 def test_hypot_is_cpythons() -> None:
@@ -162,3 +165,49 @@ def test_wave_sum_has_numpys_bits(encounter: str, n: int) -> None:
         want = (ac.sum(), -(as_ @ rate), -(ac @ (rate * rate)) - w.kappa * xdd * (as_ @ k)
                 if w.kappa * xdd != 0.0 else -(ac @ (rate * rate)))
         assert w.at(t, x, xd, xdd) == want
+
+
+def test_the_records_are_their_declarations() -> None:
+    """Each record is laid out from its one declaration: the state starts with State's
+    fields, Measurement and Truth give theirs, the radar/INS/envelope/trim settings are
+    their dataclasses' fields; bools and counters are bool and int64 fields."""
+    from seaskim.airframe import State, Trim
+    from seaskim.envelope import EnvelopeLimits
+    from seaskim.layout import field_names
+    from sitl_plant.plant import Measurement, Truth
+    from sitl_plant.readings import MEASUREMENT, TRUTH
+
+    assert _core.STATE.names[:len(State._fields)] == State._fields
+    assert MEASUREMENT.names == Measurement._fields and TRUTH.names == Truth._fields
+    assert TRUTH["envelope_mask"] == np.int64 and _core.STATE["stalled"] == np.bool_
+    for name, decl in (("radar", AltimeterParams), ("ins", InsParams),
+                       ("envelope", EnvelopeLimits), ("trim", Trim)):
+        assert _core.CONFIG[name].names == field_names(decl), name
+    plant = Plant(CONFIGS["paper-fixed-noisy"])
+    c = plant.core_arrays().config[0]
+    assert c["radar"]["noise_std_m"] == 0.05 and c["ins"]["h_noise_std_m"] == 0.02
+    assert c["latency_frames"] == 3 and not c["radar_ideal"] and c["fixed_encounter"]
+    assert tuple(c["airframe_k"]) == plant.config.airframe.kernel_constants
+    truth = plant.truth()
+    assert type(truth.envelope_mask) is int and truth == Truth(*plant.truth())
+
+
+def test_record_dtype_takes_scalar_fields_only() -> None:
+    from typing import NamedTuple
+
+    from seaskim.layout import record_dtype
+
+    class Good(NamedTuple):
+        a_m: float
+        n: int
+        on: bool
+
+    class Bad(NamedTuple):
+        name: str
+
+    assert record_dtype(Good) == np.dtype([("a_m", np.float64), ("n", np.int64),
+                                           ("on", np.bool_)], align=True)
+    with pytest.raises(TypeError, match="Bad.name"):
+        record_dtype(Bad)
+    with pytest.raises(TypeError, match="neither"):
+        record_dtype(int)
