@@ -15,6 +15,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -24,7 +25,7 @@ from seaskim.outcomes import ExitCode
 from seaskim.procutil import ParentGone as _ParentGone
 from seaskim.procutil import add_link_guard_options, link_guard
 from sitl_plant.plant import PlantConfig
-from sitl_plant.process import RunOptions, run
+from sitl_plant.process import STARTUP_TIMEOUT_S, RunOptions, run
 from sitl_plant.sensor_options import add_sensor_options, sensor_settings
 from sitl_plant.waves import ENCOUNTERS, PRESETS, sea_state
 
@@ -76,6 +77,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--link-timeout", type=float, default=None, metavar="S",
                    help="wall seconds without any reply before the link is declared lost "
                         "(default 0.5 with --speed, 5 in lockstep)")
+    p.add_argument("--startup-timeout", type=float, default=STARTUP_TIMEOUT_S, metavar="S",
+                   help="wall seconds to wait for the autopilot's first reply (default "
+                        f"{STARTUP_TIMEOUT_S:g}: an autopilot started at the same time on a "
+                        "cold numba cache compiles for tens of seconds first; gcs sim starts "
+                        "the plant only once the autopilot is ready); 0 waits for ever")
     p.add_argument("--link-loss", type=float, default=0.0, metavar="P",
                    help="inject datagram loss on the plant link (both directions)")
     p.add_argument("--link-dup", type=float, default=0.0, metavar="P",
@@ -114,6 +120,8 @@ def main(argv: list[str] | None = None) -> int:
             args.link_timeout = 0.5 if args.speed is not None else 5.0
         if not (args.duration > 0 and args.retransmit_ms > 0 and args.link_timeout > 0):
             raise ValueError("--duration, --retransmit-ms and --link-timeout must be > 0")
+        if not args.startup_timeout >= 0:
+            raise ValueError(f"--startup-timeout must be >= 0, got {args.startup_timeout}")
         if args.speed is not None and not args.speed > 0:
             raise ValueError(f"--speed must be > 0, got {args.speed}")
     except ValueError as e:
@@ -130,7 +138,8 @@ def main(argv: list[str] | None = None) -> int:
                       bind_addr=args.bind, speed=args.speed,
                       retransmit_s=args.retransmit_ms / 1000.0, link_timeout_s=args.link_timeout,
                       sysid=args.sysid, out_dir=args.out, faults=faults,
-                      spin=not args.no_spin, signing_key=key)
+                      spin=not args.no_spin, signing_key=key,
+                      startup_timeout_s=args.startup_timeout or math.inf)
     return run(config, opts)
 
 

@@ -46,6 +46,11 @@ EXIT_OK, EXIT_USAGE, EXIT_LINK_LOST, EXIT_IMPACT, EXIT_DIVERGED = (  # the share
     ExitCode.OK, ExitCode.USAGE, ExitCode.LINK_LOST, ExitCode.IMPACT, ExitCode.DIVERGED)
 
 
+STARTUP_TIMEOUT_S = 120.0
+"""``sitl-plant``'s default wait for the autopilot's first reply (s): a cold-started autopilot
+compiles for tens of seconds before it answers (issue 19)."""
+
+
 @dataclass(frozen=True)
 class RunOptions:
     duration_s: float
@@ -55,6 +60,7 @@ class RunOptions:
     retransmit_s: float = 0.002
     link_timeout_s: float = 0.5
     startup_timeout_s: float = 10.0  # for the very first reply (the autopilot may be starting)
+    # (``sitl-plant --startup-timeout``: STARTUP_TIMEOUT_S; inf waits for ever)
     sysid: int = 1
     out_dir: Path | None = None
     faults: LinkFaults | None = None

@@ -221,6 +221,9 @@ def run(args: argparse.Namespace) -> int:
             "--physics-rate", str(args.physics_rate), "--out", str(out),
             "--link-loss", str(args.link_loss), "--link-dup", str(args.link_dup),
             "--link-reorder", str(args.link_reorder), "--link-timeout", str(args.link_timeout),
+            # the autopilot has compiled all it needs before READY: its first reply is a
+            # matter of milliseconds, so a silence this long means it is gone
+            "--startup-timeout", "30",
             *sensor_argv(args), "--parent-pid", str(os.getpid())]
         if args.speed is not None:
             plant_argv += ["--speed", str(args.speed)]
