@@ -8,7 +8,8 @@ warms up and, for a step still running after ``note_after_s``, says so on the lo
     autopilot: still compiling the controller (step 1 of 3), 10 s
     autopilot: compiled in 14 s (once after an install or an update; `gcs warm` compiles ahead)
 
-A step that loads from numba's cache ends well before ``note_after_s`` and prints nothing.
+A step that loads from numba's cache ends well before ``note_after_s`` (2 s) and prints
+nothing (on a very busy machine a load may take longer and be announced too).
 The "still compiling" line every ``every_s`` is the process's sign of life: ``gcs sim`` waits
 for a child as long as it keeps saying something (or spends CPU time on a step it announced),
 not for a fixed time that a slow or busy machine can exceed (issue 19).
@@ -34,7 +35,7 @@ class CompileSteps:
     """Named warm-up steps of one process, announced when they take long (module doc)."""
 
     def __init__(self, who: str, n_steps: int, log: TextIO | None = None,
-                 note_after_s: float = 1.0, every_s: float = 10.0) -> None:
+                 note_after_s: float = 2.0, every_s: float = 10.0) -> None:
         self.who, self.n_steps = who, n_steps
         self._log = log
         self.note_after_s, self.every_s = note_after_s, every_s
