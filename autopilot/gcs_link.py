@@ -57,11 +57,6 @@ BOTTOM_CLEARANCE_UNKNOWN_M = -1.0
 """ALTITUDE.bottom_clearance on a radar dropout (common.xml: negative means no measurement)."""
 _NVF_NAMES = ("DHAT", "NDO_L", "LYAP", "ETA_EST", "H_D", "HGT_MODE", "ETA_MEAN", "HS_EST")
 _MAX_RATE_HZ = 200.0
-_MISSION_IDS = frozenset({
-    M.MAVLINK_MSG_ID_MISSION_COUNT, M.MAVLINK_MSG_ID_MISSION_ITEM,
-    M.MAVLINK_MSG_ID_MISSION_ITEM_INT, M.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
-    M.MAVLINK_MSG_ID_MISSION_REQUEST, M.MAVLINK_MSG_ID_MISSION_REQUEST_INT,
-    M.MAVLINK_MSG_ID_MISSION_CLEAR_ALL})
 
 
 class GcsLink:
@@ -85,7 +80,6 @@ class GcsLink:
         self._text_id = 0
         self.rates = StreamRates(DEFAULT_RATES_HZ, _MAX_RATE_HZ)
         self._station: Station | None = None  # the station on_datagram is answering
-        self._mission_station: Station | None = None  # where mission retries go
         self._param_queues: dict[Station | None, list[int]] = {}
         self._broadcast: list[bytes] = []  # made outside a reply (statustext by the process)
         self._others: dict[Station, list[bytes]] = {}  # for all but the key (it has them)
@@ -98,7 +92,7 @@ class GcsLink:
             self._send, lambda text: self.statustext(text, M.MAV_SEVERITY_WARNING),
             self._install_mission, lambda: self.vehicle.mission.items if self.vehicle.mission
             else [], lambda: (self.vehicle.params["ALT_FLOOR"], self.vehicle.params["ALT_CEIL"]),
-            ALTITUDE_FRAMES)
+            ALTITUDE_FRAMES, lambda: self._station)
         self._handlers: dict[int, Callable[[Any, float], None]] = {
             M.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
             M.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self._on_param_request_list,
@@ -188,8 +182,6 @@ class GcsLink:
         if tc is not None and tc not in (0, self.compid):
             self.counters.wrong_target += 1
             return
-        if msg.get_msgId() in _MISSION_IDS:
-            self._mission_station = self._station  # its retries and timeouts go there
         self._safe_call(handler, msg, now)
 
     def _safe_call(self, handler: Callable[[Any, float], None], msg: Any, now: float) -> None:
@@ -475,8 +467,7 @@ class GcsLink:
                 self.counters.telemetry_errors += 1
                 self.counters.drop(f"telemetry {type(e).__name__}"[:40])
             route(station, exclude)
-        self.missions.tick(now)
-        route(self._mission_station)
+        route(self.missions.tick(now))  # retries to the uploading station, whoever spoke last
         while self.vehicle.mission is not None and self.vehicle.mission.reached:
             self._send(M.MAVLink_mission_item_reached_message(
                 self.vehicle.mission.reached.pop(0)))

@@ -24,7 +24,7 @@ along-track position; lat = lon = 0 means "here".
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Hashable
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -235,10 +235,17 @@ class MissionRunner:
 @dataclass
 class _Upload:
     partner: tuple[int, int]
+    """The uploading station's (system id, component id): where its requests are addressed."""
+    station: Hashable
+    """Where it speaks from (the GCS link's route key, its address): retries and the
+    timeout's ACK go there, and only its items and ACKs count (two stations may share ids)."""
     count: int
     items: list[Item]
     asked_at: float
     retries: int = 0
+
+    def is_from(self, src: tuple[int, int], station: Hashable) -> bool:
+        return src == self.partner and station == self.station
 
 
 class MissionProtocol:
@@ -247,11 +254,20 @@ class MissionProtocol:
 
     def __init__(self, send: Callable[[Any], None], say: Callable[[str], None],
                  install: Callable[[list[Item]], None], items: Callable[[], list[Item]],
-                 limits: Callable[[], tuple[float, float]], frames: Collection[int]) -> None:
+                 limits: Callable[[], tuple[float, float]], frames: Collection[int],
+                 station: Callable[[], Hashable] = lambda: None) -> None:
+        """``send``: a message for the station being answered (in :meth:`tick`: for
+        :attr:`upload_station`); ``station``: who is speaking now (the link's route key,
+        e.g. its address; None for a caller with one station)."""
         self._send, self._say, self._install, self._items = send, say, install, items
-        self._limits, self._frames = limits, frames
+        self._limits, self._frames, self._station = limits, frames, station
         self._upload: _Upload | None = None
         self.uploads = 0  # completed uploads (for tests and logs)
+
+    @property
+    def upload_station(self) -> Hashable:
+        """Where the upload under way speaks from (None: no upload, or one station)."""
+        return self._upload.station if self._upload is not None else None
 
     def _ack(self, to: tuple[int, int], result: int, mission_type: int = 0) -> None:
         self._send(M.MAVLink_mission_ack_message(to[0], to[1], result, mission_type))
@@ -273,13 +289,14 @@ class MissionProtocol:
             self._install([])
             self._ack(src, M.MAV_MISSION_ACCEPTED)
             return
+        station = self._station()
         if msg.count > MISSION_CAPACITY:  # refused before any request; the old mission stays
-            if self._upload is not None and self._upload.partner == src:
+            if self._upload is not None and self._upload.is_from(src, station):
                 self._upload = None  # its new upload replaced that one, and failed
             self._say(f"mission of {msg.count} items refused: at most {MISSION_CAPACITY}")
             self._ack(src, M.MAV_MISSION_NO_SPACE)
             return
-        self._upload = _Upload(src, int(msg.count), [], now)
+        self._upload = _Upload(src, station, int(msg.count), [], now)
         self._request(self._upload, now)
 
     def on_item(self, msg: Any, now: float) -> None:
@@ -288,7 +305,7 @@ class MissionProtocol:
         if getattr(msg, "mission_type", 0) != M.MAV_MISSION_TYPE_MISSION:
             self._ack(src, M.MAV_MISSION_UNSUPPORTED, msg.mission_type)
             return
-        if up is None or up.partner != src:
+        if up is None or not up.is_from(src, self._station()):
             self._ack(src, M.MAV_MISSION_DENIED)  # no upload in progress with this station
             return
         if msg.seq != len(up.items):
@@ -326,7 +343,8 @@ class MissionProtocol:
         nothing."""
         up = self._upload
         src = (msg.get_srcSystem(), msg.get_srcComponent())
-        if up is None or up.partner != src or msg.type == M.MAV_MISSION_ACCEPTED or \
+        if up is None or not up.is_from(src, self._station()) or \
+                msg.type == M.MAV_MISSION_ACCEPTED or \
                 getattr(msg, "mission_type", 0) != M.MAV_MISSION_TYPE_MISSION:
             return
         self._upload = None
@@ -334,18 +352,20 @@ class MissionProtocol:
         self._say(f"mission upload ended by the ground station at item {len(up.items)} "
                   f"({result.name if result else msg.type}); the old mission is kept")
 
-    def tick(self, now: float) -> None:
-        """Re-send an unanswered item request; cancel the upload after REQUEST_RETRIES."""
+    def tick(self, now: float) -> Hashable:
+        """Re-send an unanswered item request; cancel the upload after REQUEST_RETRIES.
+        Returns the uploading station (what was sent is for it alone, whoever spoke last)."""
         up = self._upload
         if up is None or now - up.asked_at < REQUEST_TIMEOUT_S:
-            return
+            return None if up is None else up.station
         if up.retries >= REQUEST_RETRIES:
             self._upload = None
             self._say(f"mission upload timed out waiting for item {len(up.items)}")
             self._ack(up.partner, M.MAV_MISSION_OPERATION_CANCELLED)
-            return
+            return up.station
         up.retries += 1
         self._request(up, now)
+        return up.station
 
     def on_request_list(self, msg: Any, now: float) -> None:
         mission_type = getattr(msg, "mission_type", 0)

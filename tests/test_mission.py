@@ -286,6 +286,72 @@ def test_acks_that_do_not_cancel_this_upload_change_nothing() -> None:
     assert v.mission is not None and len(v.mission.items) == 2
 
 
+class _Station:
+    """A ground station at its own address on a link shared with others (the routed API the
+    autopilot process uses): what it receives is what is routed to its address."""
+
+    def __init__(self, link: GcsLink, addr: tuple[str, int], sysid: int = 255) -> None:
+        self.link, self.addr = link, addr
+        self.tx = M.MAVLink(None, srcSystem=sysid, srcComponent=190)
+
+    def send(self, msg: Any, now: float) -> list[Any]:
+        return _delivered(self.link.on_datagram_routed(bytes(msg.pack(self.tx)), now,
+                                                       self.addr))
+
+
+def _delivered(routes: list[Any]) -> list[Any]:
+    """(address or None = every station, message) of each routed frame."""
+    rx = M.MAVLink(None)
+    return [(r.to, m) for r in routes for f in r.frames for m in (rx.parse_buffer(f) or [])]
+
+
+def _routed_ticks(link: GcsLink, t0: float, t1: float) -> list[tuple[Any, Any]]:
+    out: list[tuple[Any, Any]] = []
+    t = t0
+    while t < t1:
+        t += 0.05
+        out += [(to, m) for to, m in _delivered(link.routed_telemetry(t))
+                if m.get_type() in ("MISSION_REQUEST_INT", "MISSION_ACK")]
+    return out
+
+
+@pytest.mark.parametrize("same_ids", [False, True])
+def test_upload_retries_go_to_the_uploader_whoever_spoke_last(same_ids: bool) -> None:
+    """Given station A's upload waiting for item 1, when station B (another address; with
+    other or the same system/component ids) sends mission messages (a download, a refused
+    count, a stray item, a cancel), then every retry and the timeout's CANCELLED go to A
+    alone, B's messages neither feed nor end A's upload, and A's late item completes it.
+    (Before: any mission message moved the retries to its sender's address.)"""
+    v = _vehicle()
+    link = GcsLink(v)
+    a = _Station(link, ("127.0.0.1", 14550))
+    b = _Station(link, ("127.0.0.1", 14551), sysid=255 if same_ids else 254)
+    a.send(M.MAVLink_mission_count_message(1, 1, 2, 0), now=0.0)
+    a.send(MISSION[0], now=0.1)
+    replies = b.send(M.MAVLink_mission_request_list_message(1, 1, 0), now=0.2)
+    replies += b.send(M.MAVLink_mission_count_message(1, 1, MISSION_CAPACITY + 1, 0), now=0.3)
+    replies += b.send(MISSION[1], now=0.4)  # not B's upload: refused, not taken for A's
+    replies += b.send(M.MAVLink_mission_ack_message(
+        1, 1, M.MAV_MISSION_OPERATION_CANCELLED, M.MAV_MISSION_TYPE_MISSION), now=0.45)
+    assert {to for to, _ in replies} == {b.addr}
+    assert [m.type for _, m in replies if m.get_type() == "MISSION_ACK"] == [
+        M.MAV_MISSION_NO_SPACE, M.MAV_MISSION_DENIED]
+    retries = _routed_ticks(link, 0.45, 0.1 + REQUEST_TIMEOUT_S * 2.5)
+    assert [(to, m.seq) for to, m in retries] == [(a.addr, 1), (a.addr, 1)]
+    done = a.send(MISSION[1], now=4.0)
+    assert [(to, m.type) for to, m in done if m.get_type() == "MISSION_ACK"] == [
+        (a.addr, M.MAV_MISSION_ACCEPTED)]
+    assert v.mission is not None and len(v.mission.items) == 2
+    # a second upload by A that B interrupts with its own messages times out towards A
+    a.send(M.MAVLink_mission_count_message(1, 1, 3, 0), now=5.0)
+    b.send(M.MAVLink_mission_request_list_message(1, 1, 0), now=5.1)
+    end = _routed_ticks(link, 5.1, 5.0 + REQUEST_TIMEOUT_S * (REQUEST_RETRIES + 2))
+    assert {to for to, _ in end} == {a.addr}
+    assert [m.type for _, m in end if m.get_type() == "MISSION_ACK"] == [
+        M.MAV_MISSION_OPERATION_CANCELLED]
+    assert len(v.mission.items) == 2  # the old mission kept
+
+
 def _items() -> list[Item]:
     return [Item.from_msg(m) for m in MISSION]
 
