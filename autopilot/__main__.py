@@ -138,6 +138,11 @@ def main(argv: list[str] | None = None) -> int:
     steps = CompileSteps("autopilot", 3)  # a cold start compiles for tens of seconds
     with steps.step("the controller"):
         vehicle = Vehicle(params, scenario, frame_us * 1e-6)
+    if STOP:  # a signal during the imports or that compile: no more compiling, no READY
+        steps.finish()
+        print(f"autopilot: stopped by {STOP.signame} before it was ready", file=sys.stderr,
+              flush=True)
+        return ExitCode.OK
     targets = tuple(args.gcs_target) if args.gcs_target is not None else (("127.0.0.1", 14550),)
     opts = ProcessOptions(plant_bind=args.bind, sysid=args.sysid,
                           gcs_bind=None if args.no_gcs else args.gcs_bind,
@@ -150,4 +155,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    _code = main()
+    STOP.ignore_from_now()  # done: a late signal must not kill it in Python's finalisation
+    sys.exit(_code)

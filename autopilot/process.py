@@ -209,15 +209,17 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
         return EXIT_OUTPUT
     # compile (or load from numba's cache) the link's codec and the reference before READY:
     # the first frame of a fresh install must not wait for the compiler and time out
-    _warm_link(vehicle, steps)
+    if not stop:  # a signal during a compile: no more steps, and no READY (exit 0 below)
+        _warm_link(vehicle, steps)
     steps.finish()
     host, port = plant_sock.getsockname()
     gcs_addr = "none"
     if gcs_sock is not None:
         gcs_addr = "{}:{}".format(*gcs_sock.getsockname())
-    print(f"READY plant_link={host}:{port} gcs_link={gcs_addr}", flush=True)
-    print(f"autopilot: controller {vehicle.params.controller}, plant link on {host}:{port}"
-          + (", signed" if signing else ""), file=log, flush=True)
+    if not stop:
+        print(f"READY plant_link={host}:{port} gcs_link={gcs_addr}", flush=True)
+        print(f"autopilot: controller {vehicle.params.controller}, plant link on {host}:{port}"
+              + (", signed" if signing else ""), file=log, flush=True)
     code = EXIT_OK
     last_plant = None  # monotonic time of the last valid plant datagram
     link_lost = False

@@ -1,12 +1,19 @@
-"""100 SIGINT / SIGTERM at random moments of real ``gcs sim`` flights (issue 12 item 8).
+"""100 SIGINT / SIGTERM at random moments of real ``gcs sim`` flights (issue 12 item 8, issue 24
+item 4).
 
-    .venv/bin/python benchmarks/gcs_sim_signals.py [--n 100] [--seed 0] [--json FILE]
+    .venv/bin/python benchmarks/gcs_sim_signals.py [--n 100] [--seed 0] [--to group|gcs]
+        [--json FILE]
 
-Each trial (tests/simsignals.py, the same as tests/test_gcs_sim_hardening.py runs 10 of):
-rerun on or off, --quiet or not, a signal 0-4 s after gcs's stop flag is in place (start-up,
-flight, summary, recording). Counts the exit codes and every trial that misbehaved (an exit
-other than 130/0, a traceback, a JSON file that does not parse, a temporary file or a child
-left behind).
+``--to group`` (default): each trial is tests/simsignals.py's ``group_signal_trial`` (as
+tests/test_gcs_sim_signals.py runs 12 of): gcs sim leads its own process group and the whole
+group gets the signal, as a terminal's Ctrl-C sends it, at a random phase told by the flight's
+events (gcs importing, the autopilot starting or compiling, the plant starting, mid-flight at
+a random row, after the plant's end); rerun on or off, --quiet or not, lockstep or paced at
+random. ``--to gcs``: the older trial, gcs alone gets the signal 0-4 s after its stop flag is
+in place (``signal_trial``). Counts the exit codes (by phase) and every trial that misbehaved
+(an exit other than 130/0, 6 above all; a traceback; a JSON file that does not parse; no
+summary.json after gcs had started a child; a torn record; a temporary file or a child left
+behind).
 """
 
 from __future__ import annotations
@@ -19,30 +26,43 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from tests.simsignals import signal_trial  # noqa: E402
+from tests.simsignals import group_signal_trial, signal_trial  # noqa: E402
 
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--n", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--to", choices=("group", "gcs"), default="group",
+                   help="signal the whole process group (default) or gcs alone")
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args()
     rng = random.Random(args.seed)
     codes: collections.Counter[int] = collections.Counter()
-    bad = []
+    by_phase: dict[str, collections.Counter[int]] = collections.defaultdict(
+        collections.Counter)
+    bad: list[dict[str, Any]] = []
     t0 = time.monotonic()
     for i in range(args.n):
         with tempfile.TemporaryDirectory() as d:
-            t = signal_trial(Path(d), rng)
+            t = group_signal_trial(Path(d), rng) if args.to == "group" else \
+                signal_trial(Path(d), rng)
         codes[t.code] += 1
+        by_phase[getattr(t, "phase", "random delay")][t.code] += 1
         if t.problems:
             bad.append({"trial": i, **t.__dict__})
-            print(f"trial {i}: {t}", file=sys.stderr)
-    result = {"trials": args.n, "seed": args.seed, "exit_codes": dict(codes),
-              "misbehaved": len(bad), "failures": bad, "wall_s": time.monotonic() - t0}
+            print(f"trial {i}: {t}", file=sys.stderr, flush=True)
+        elif (i + 1) % 10 == 0:
+            print(f"{i + 1} trials, {len(bad)} misbehaved, {time.monotonic() - t0:.0f} s",
+                  file=sys.stderr, flush=True)
+    result = {"trials": args.n, "seed": args.seed, "to": args.to,
+              "exit_codes": dict(codes),
+              "exit_codes_by_phase": {k: dict(v) for k, v in sorted(by_phase.items())},
+              "exit_6": codes.get(6, 0), "misbehaved": len(bad), "failures": bad,
+              "wall_s": round(time.monotonic() - t0, 1)}
     print(json.dumps({k: v for k, v in result.items() if k != "failures"}))
     if args.json:
         args.json.write_text(json.dumps(result, indent=2))

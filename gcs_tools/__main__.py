@@ -26,17 +26,23 @@ from gcs_tools.commands import build_parser  # noqa: E402
 from seaskim.outcomes import ExitCode  # noqa: E402
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, process_exit: bool = False) -> int:
     """Run one gcs command; its exit code. Called in-process (tests, scripts), it leaves the
-    caller's signal handlers and an unset stop flag behind."""
+    caller's signal handlers and an unset stop flag behind; with ``process_exit`` (the
+    ``gcs`` command itself, which exits next) the stop signals are ignored instead: the
+    command is over, and a late Ctrl-C must not turn its exit code into a KeyboardInterrupt
+    or a death by SIGTERM (seaskim.procutil.StopFlag.ignore_from_now)."""
     STOP.install()  # idempotent (main() may be called without the import above)
     try:
         return _main(argv)
     finally:
-        STOP.clear()
-        for s, handler in _CALLER_HANDLERS.items():
-            if handler is not None:
-                signal.signal(s, handler)
+        if process_exit:
+            STOP.ignore_from_now()
+        else:
+            STOP.clear()
+            for s, handler in _CALLER_HANDLERS.items():
+                if handler is not None:
+                    signal.signal(s, handler)
 
 
 def _main(argv: list[str] | None) -> int:
@@ -75,7 +81,7 @@ def _exit(code: int) -> None:
 
 def run() -> None:
     """The ``gcs`` command (console script and ``python -m gcs_tools``)."""
-    _exit(main())
+    _exit(main(process_exit=True))
 
 
 if __name__ == "__main__":

@@ -35,7 +35,8 @@ class Outcome(StrEnum):
     """An output file could not be written (e.g. the disk is full); what was written stays
     readable."""
     INTERRUPTED = "interrupted"
-    """A gcs sim folder with no outcome written (the flight was stopped)."""
+    """Stopped by a signal (SIGINT, SIGTERM, SIGHUP) before the flight ended: gcs sim's
+    summary.json then says so (exit 130); also a gcs sim folder with no outcome written."""
 
 
 class ExitCode(IntEnum):
@@ -73,6 +74,7 @@ OUTCOME_EXIT: dict[Outcome, ExitCode] = {
     Outcome.COMPLETED: ExitCode.OK, Outcome.IMPACT: ExitCode.IMPACT,
     Outcome.DIVERGED: ExitCode.DIVERGED, Outcome.LINK_LOST: ExitCode.LINK_LOST,
     Outcome.ENVELOPE: ExitCode.ENVELOPE, Outcome.OUTPUT_ERROR: ExitCode.WRITE_FAILED,
+    Outcome.INTERRUPTED: ExitCode.INTERRUPTED,
 }
 """A flight outcome's exit code (the outcomes not here exit :attr:`ExitCode.PROCESS_DIED`)."""
 

@@ -2,6 +2,9 @@
 
 - :class:`StopFlag`: SIGINT/SIGTERM/SIGHUP only set a flag; the loop finishes its step, then
   closes its files (issue 12 item 8: a signal never lands inside ``print`` or ``close``).
+- :func:`stop_signals_blocked`: start a child process with those signals blocked, so that one
+  sent to the whole process group (a terminal's Ctrl-C) while its interpreter starts waits
+  for its :meth:`StopFlag.install` instead of killing it (issue 24 item 4).
 - :func:`die_with_parent`: Linux ``PR_SET_PDEATHSIG``, so a ``kill -9`` of ``gcs sim`` takes
   its children along (item 7).
 - :func:`write_text_atomic`: temporary file + rename, so a summary is whole or absent.
@@ -17,6 +20,8 @@ import io
 import os
 import signal
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
 from typing import TextIO
@@ -46,10 +51,24 @@ class StopFlag:
             self.signame = signal.Signals(signum).name
 
     def install(self) -> StopFlag:
-        """Route SIGINT, SIGTERM and SIGHUP here (main thread only); idempotent."""
+        """Route SIGINT, SIGTERM and SIGHUP here (main thread only), then unblock them: a
+        process started by :func:`stop_signals_blocked` gets the signals that came during its
+        start-up now, as a set flag. Idempotent."""
         for s in self.SIGNALS:
             signal.signal(s, self._handler)
+        if hasattr(signal, "pthread_sigmask"):
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, self.SIGNALS)
         return self
+
+    def ignore_from_now(self) -> None:
+        """The process is ending (its files closed, its exit code known): SIGINT, SIGTERM
+        and SIGHUP are ignored from here on. Python's finalisation gives a signal with a
+        Python handler back its default action, so a Ctrl-C to the process group in the last
+        milliseconds of a process that has done its work would kill it and change its exit
+        code (seen: a plant that had completed reported as killed by SIGINT); an ignored one
+        stays ignored to the end."""
+        for s in self.SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
 
     def clear(self) -> None:
         """Forget a signal (a caller that runs several commands in one process)."""
@@ -61,6 +80,27 @@ class StopFlag:
 
 STOP = StopFlag()
 """The process's one stop flag (installed by each ``__main__`` before its imports)."""
+
+
+@contextmanager
+def stop_signals_blocked() -> Iterator[None]:
+    """Block SIGINT, SIGTERM and SIGHUP in the calling thread while the body runs.
+
+    A process started in the body inherits them blocked (the mask survives fork and exec,
+    and Python's start-up leaves it alone): a signal to the whole process group before its
+    ``STOP.install()`` (the interpreter's start-up, the first imports) stays pending until
+    that call unblocks it, and then only sets its flag. Without this, a Ctrl-C in that window
+    killed the child (SIGTERM, or SIGINT before Python's handler) or raised a
+    KeyboardInterrupt traceback, and ``gcs sim`` saw a dead process. A signal to this process
+    meanwhile is not lost: it waits until the body ends (or another thread takes it)."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, StopFlag.SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def die_with_parent(parent_pid: int) -> bool:

@@ -135,4 +135,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    _code = main()
+    STOP.ignore_from_now()  # done: a late signal must not kill it in Python's finalisation
+    sys.exit(_code)

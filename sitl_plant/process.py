@@ -70,9 +70,13 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     steps = CompileSteps("sitl-plant", 2, log)  # a cold start compiles for tens of seconds
     with steps.step("the plant"):
         plant = Plant(config)
-    with steps.step("the flight core"):
-        warm_up_frame(config)
+    if not stop:  # a signal during a compile: stop at the step's end, nothing written
+        with steps.step("the flight core"):
+            warm_up_frame(config)
     steps.finish()
+    if stop:
+        print(f"sitl-plant: stopped by {stop.signame} before the flight", file=log, flush=True)
+        return ExitCode.INTERRUPTED
     frame_us = frame_period_us(config.sensor_rate_hz)
     # a fresh session id per process run tells the autopilot that a new simulation started
     link = PlantLockstep(frame_us, opts.sysid, PLANT_COMPID, opts.sysid,

@@ -22,7 +22,7 @@ from gcs_tools.sitl.summary import AUTOPILOT_STOPPED, describe_exit, summarise
 from gcs_tools.terminal import StatusLine
 from seaskim.compile_progress import COMPILING
 from seaskim.outcomes import EXIT_OUTCOME, ExitCode
-from seaskim.procutil import EXIT_OUTPUT, PLANT_KEY_ENV, STOP
+from seaskim.procutil import EXIT_OUTPUT, PLANT_KEY_ENV, STOP, stop_signals_blocked
 from sitl_plant.process import TRUTH_COLUMNS
 from sitl_plant.sensor_options import sensor_argv
 
@@ -33,11 +33,17 @@ class _Child:
     read: a child writing to a pipe nobody reads would block once it is full."""
 
     def __init__(self, name: str, argv: list[str], quiet: bool,
-                 echo: Callable[[str], None]) -> None:
+                 echo: Callable[[str], None], stopped_codes: frozenset[int]) -> None:
         self.name = name
         self._echo = echo
-        self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                     text=True, bufsize=1)
+        self.stopped_codes = stopped_codes
+        """The exit codes by which this child says a stop signal ended it (README, "Exit
+        codes": sitl-plant 130, the autopilot 0)."""
+        # born with SIGINT/SIGTERM/SIGHUP blocked until its stop flag is in place: a Ctrl-C
+        # to the whole process group during its start-up sets its flag, never kills it
+        with stop_signals_blocked():
+            self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                         text=True, bufsize=1)
         self.lines: list[str] = []
         self.life = Liveness(self.proc.pid)
         self.ready_line: str | None = None
@@ -85,6 +91,8 @@ class _Child:
             self.check_alive(silence_s, "become ready")
         if self.ready_line is None:
             code = self.proc.wait()  # its stdout closed: it is ending
+            if STOP or code in self.stopped_codes:  # a signal to the process group
+                raise _Interrupted
             raise RuntimeError(f"{self.name} exited with code {code} before it was ready"
                                + self.tail(5))
         return self.ready_line
@@ -150,8 +158,22 @@ class Liveness:
 
 
 class _Interrupted(Exception):
-    """STOP was set (SIGINT, SIGTERM, SIGHUP): raised by run()'s own polls, between steps,
-    never from inside a signal handler."""
+    """STOP was set (SIGINT, SIGTERM, SIGHUP), or a child says a stop signal ended it:
+    raised by run()'s own polls, between steps, never from inside a signal handler."""
+
+
+_KILLED_BY_STOP_SIGNAL = frozenset(-int(s) for s in STOP.SIGNALS)
+"""A child killed by SIGINT/SIGTERM/SIGHUP before its handler (not since it starts with them
+blocked; kept for a child started some other way)."""
+PLANT_STOPPED = frozenset({int(ExitCode.INTERRUPTED)}) | _KILLED_BY_STOP_SIGNAL
+"""sitl-plant's exit codes when a stop signal ended it."""
+AUTOPILOT_SIGNALLED = frozenset({int(ExitCode.OK)}) | _KILLED_BY_STOP_SIGNAL
+"""The autopilot's exit codes when a stop signal ended it (a server: its one way to exit 0)."""
+FLIGHT_ENDED = frozenset(int(c) for c in (ExitCode.OK, ExitCode.IMPACT, ExitCode.DIVERGED,
+                                          ExitCode.ENVELOPE, ExitCode.WRITE_FAILED))
+"""sitl-plant's exit codes of a flight that ended by itself, whatever signal came after: a
+signal then leaves the flight's outcome and exit code as they are (0 for a completed one).
+Link loss is not one of them when gcs sim was signalled: the autopilot's stop ends the link."""
 
 
 CHILD_SILENCE_S = 60.0
@@ -203,10 +225,14 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     children: list[_Child] = []
     plant_code = ap_code = None
+    interrupted = False
+    progress = _SimProgress(out / "plant_truth.f64", len(TRUTH_COLUMNS), args.rate,
+                            args.duration, enabled=not args.quiet)
     try:
-        progress = _SimProgress(out / "plant_truth.f64", len(TRUTH_COLUMNS), args.rate,
-                                args.duration, enabled=not args.quiet)
-        ap = _Child("autopilot", ap_argv, args.quiet, progress.status.echo)
+        if STOP:  # a signal while OUT was being prepared: no child is started
+            raise _Interrupted
+        ap = _Child("autopilot", ap_argv, args.quiet, progress.status.echo,
+                    AUTOPILOT_SIGNALLED)
         children.append(ap)
         ready = ap.read_ready(CHILD_SILENCE_S)
         fields = dict(f.split("=", 1) for f in ready.split()[1:])
@@ -224,14 +250,19 @@ def run(args: argparse.Namespace) -> int:
             *sensor_argv(args), "--parent-pid", str(os.getpid())]
         if args.speed is not None:
             plant_argv += ["--speed", str(args.speed)]
-        plant = _Child("sitl-plant", plant_argv, args.quiet, progress.status.echo)
-        children.append(plant)
+        if STOP:
+            raise _Interrupted
+        plant = _Child("sitl-plant", plant_argv, args.quiet, progress.status.echo,
+                       PLANT_STOPPED)
+        children.insert(0, plant)  # stopped first: its records end with the autopilot's
         while plant.proc.poll() is None:
             if STOP:
                 raise _Interrupted
             if not progress.started():  # until its first frame: compiling, or stuck?
                 plant.check_alive(CHILD_SILENCE_S, "start flying")
             if ap.proc.poll() is not None and ap_code is None:
+                if STOP:  # the same signal ended the autopilot (checked again: it may have
+                    raise _Interrupted  # come while this turn ran)
                 ap_code = ap.proc.returncode  # report the loss now; the plant's link-loss
                 progress.close()              # rules then end the flight
                 _report(ap, ap_code, args.quiet)
@@ -239,6 +270,10 @@ def run(args: argparse.Namespace) -> int:
             time.sleep(0.05)
         progress.close()
         plant_code = plant.stop()
+        # the signal that stopped the plant reached gcs too (a process group), or only the
+        # plant: either way an interruption, unless the flight had ended by itself before
+        if plant_code not in FLIGHT_ENDED and (STOP or plant_code in PLANT_STOPPED):
+            raise _Interrupted
         if plant_code not in EXIT_OUTCOME or plant_code == EXIT_OUTPUT:
             _report(plant, plant_code, args.quiet)
         if plant_code not in EXIT_OUTCOME:
@@ -256,18 +291,37 @@ def run(args: argparse.Namespace) -> int:
             elif ap_code not in (*AUTOPILOT_STOPPED, ExitCode.LINK_LOST):
                 _report(ap, ap_code, args.quiet)
     except (KeyboardInterrupt, _Interrupted):
-        print("gcs sim: interrupted, stopping both processes", file=sys.stderr)
-        for c in children:
-            c.stop()
-        return ExitCode.INTERRUPTED
+        progress.close()
+        plant_code, ap_code = _stop_interrupted(children, plant_code, ap_code)
+        interrupted = plant_code not in FLIGHT_ENDED  # else the flight was done before
     except RuntimeError as e:
-        print(f"gcs sim: error: {e}", file=sys.stderr)
-        return ExitCode.PROCESS_DIED
+        if not STOP:
+            print(f"gcs sim: error: {e}", file=sys.stderr)
+            return ExitCode.PROCESS_DIED
+        progress.close()
+        plant_code, ap_code = _stop_interrupted(children, plant_code, ap_code)
+        interrupted = True  # what raised was the signal's doing (a child it stopped)
     finally:
+        progress.close()
         for c in children:
             c.stop()
     wall = time.perf_counter() - t0
-    return summarise(args, out, plant_code, ap_code, wall)
+    # interrupted too: summary.json says so, with the metrics of the frames flown
+    return summarise(args, out, plant_code, ap_code, wall, interrupted=interrupted)
+
+
+def _stop_interrupted(children: list[_Child], plant_code: int | None, ap_code: int | None
+                      ) -> tuple[int | None, int | None]:
+    """Stop the children after a signal (the plant first); their exit codes."""
+    why = f" ({STOP.signame})" if STOP else ""
+    print(f"gcs sim: interrupted{why}, stopping both processes", file=sys.stderr, flush=True)
+    for c in children:
+        code = c.stop()
+        if c.name == "sitl-plant":
+            plant_code = code
+        elif ap_code is None:
+            ap_code = code
+    return plant_code, ap_code
 
 
 def _report(child: _Child, code: int | None, quiet: bool) -> None:

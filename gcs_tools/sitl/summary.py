@@ -18,6 +18,7 @@ from gcs_tools.jsonio import json_default, load_json
 from gcs_tools.sitl.settings import checked_params
 from seaskim.outcomes import EXIT_OUTCOME, ExitCode, Outcome, exit_code
 from seaskim.procutil import write_text_atomic
+from sitl_plant.process import TRUTH_COLUMNS
 
 AUTOPILOT_STOPPED = (0, -signal.SIGTERM)
 """The autopilot's exit codes of a flight that went well (it exits, or gcs sim stops it)."""
@@ -36,26 +37,33 @@ def outcome_of(plant_code: int | None, ap_code: int | None) -> Outcome:
 
 
 def summarise(args: argparse.Namespace, out: Path, plant_code: int | None,
-              ap_code: int | None, wall_s: float) -> int:
-    """Write OUT/summary.json, print the summary; the flight's exit code."""
+              ap_code: int | None, wall_s: float, interrupted: bool = False) -> int:
+    """Write OUT/summary.json, print the summary; the flight's exit code.
+
+    ``interrupted`` (a stop signal before the flight ended): outcome ``interrupted``, exit
+    130, the metrics of the frames flown so far; before the first frame (the plant's truth
+    record absent or empty) no metrics at all, ``sim_time_s`` 0 and ``steps`` 0."""
     plant_sum = load_json(out / "plant_summary.json")
     ap_sum = load_json(out / "autopilot_summary.json")
-    outcome = outcome_of(plant_code, ap_code)
+    outcome = Outcome.INTERRUPTED if interrupted else outcome_of(plant_code, ap_code)
     summary: dict[str, Any] = {"outcome": outcome, "plant_exit_code": plant_code,
                                "autopilot_exit_code": ap_code}
+    flown = not interrupted or _has_rows(out / "plant_truth.f64")
     try:
-        series = merged_series(out)
-        summary |= flight_metrics(
-            series, outcome, hold_from_s=PaperScenario(duration_s=args.duration).descent_end_s,
-            h_min_m=ParamSet(checked_params(args))["H_MIN"])
+        if flown:
+            summary |= flight_metrics_of_records(
+                out, outcome, PaperScenario(duration_s=args.duration).descent_end_s,
+                ParamSet(checked_params(args))["H_MIN"])
     except (OSError, ValueError, KeyError) as e:
         summary["error"] = f"could not read the flight records: {e}"
+        flown = False
     summary |= {
         "controller": args.controller, "sea_state": args.sea_state, "preset": args.preset,
         "encounter": args.encounter, "seed": args.seed,
-        "sim_time_s": plant_sum.get("sim_time_s", 0.0), "wall_time_s": wall_s,
-        "plant_wall_time_s": plant_sum.get("wall_time_s"),
-        "steps": plant_sum.get("frames", 0), "rtf": plant_sum.get("rtf", 0.0),
+        "sim_time_s": plant_sum.get("sim_time_s", 0.0) if flown else 0.0,
+        "wall_time_s": wall_s, "plant_wall_time_s": plant_sum.get("wall_time_s"),
+        "steps": plant_sum.get("frames", 0) if flown else 0,
+        "rtf": plant_sum.get("rtf", 0.0) if flown else 0.0,
         "retransmits": plant_sum.get("retransmits", 0),
         "dropped_datagrams": plant_sum.get("dropped_datagrams", 0)
         + ap_sum.get("dropped_datagrams", 0),
@@ -76,6 +84,21 @@ def summarise(args: argparse.Namespace, out: Path, plant_code: int | None,
         return ExitCode.WRITE_FAILED
     _print_summary(summary, out)
     return exit_code(outcome)
+
+
+def flight_metrics_of_records(out: Path, outcome: Outcome, hold_from_s: float,
+                              h_min_m: float) -> dict[str, Any]:
+    """:func:`gcs_tools.flight.flight_metrics` of the flight's merged records in ``out``."""
+    return flight_metrics(merged_series(out), outcome, hold_from_s=hold_from_s,
+                          h_min_m=h_min_m)
+
+
+def _has_rows(path: Path) -> bool:
+    """Whether the truth record at ``path`` holds a whole row (a frame was flown)."""
+    try:
+        return path.stat().st_size >= 8 * len(TRUTH_COLUMNS)
+    except OSError:
+        return False
 
 
 def describe_exit(code: int | None) -> str:
