@@ -1,16 +1,22 @@
 """The per-frame records of a flight: :data:`SIGNALS` (in-process) and the join of a
 two-process flight's plant truth and autopilot debug records on their frame stamps
-(:func:`merge_records`, :func:`merged_series`), so both give the same series."""
+(:func:`merge_records`, :func:`merged_series`), so both give the same series; and the
+metrics of those records read block by block (:func:`record_metrics`), in memory that does
+not grow with the flight."""
 
 from __future__ import annotations
 
+import json
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from autopilot.vehicle import DEBUG_EXTRA_COLUMNS
-from gcs_tools.flight.metrics import lyapunov
+from gcs_tools.flight.metrics import H_MIN_DEFAULT_M, FlightMetrics, flight_metrics, lyapunov
+from seaskim.outcomes import Outcome
 from seaskim.records import read_records
 
 SIGNALS: tuple[str, ...] = (
@@ -82,3 +88,97 @@ def _flown(rows: Series) -> Series:
     if len(keep) == len(stamps) and np.all(keep == np.arange(len(stamps))):
         return rows  # already clean (the usual case): no copy
     return {name: col[keep] for name, col in rows.items()}
+
+
+BLOCK_ROWS = 1 << 15
+"""Rows read at a time by :func:`record_metrics` (~10 MB of the two records at once)."""
+
+_TRUTH_METRIC_COLUMNS = ("time_usec", "t_s", "h_m", "h_cal_m", "eta_m", "thrust_n",
+                         "elevator_rad", "load_factor", "envelope_mask")
+"""The plant truth's columns the metrics read (h_d_m comes from the autopilot's record)."""
+
+
+class _RecordBlocks:
+    """Whole rows of one record file, a block of rows at a time, as contiguous copies of the
+    columns asked for (as :func:`seaskim.records.read_records` gives them); a torn last row
+    is not read."""
+
+    def __init__(self, stem: Path, block_rows: int) -> None:
+        self.names = list(json.loads(Path(f"{stem}.json").read_text())["columns"])
+        self.width = len(self.names)
+        self.path, self.block_rows = Path(f"{stem}.f64"), block_rows
+        self.rows = self.path.stat().st_size // (8 * self.width)
+
+    def read(self, columns: tuple[str, ...]) -> Iterator[dict[str, NDArray[np.float64]]]:
+        index = [self.names.index(c) for c in columns]  # ValueError: not in this record
+        with open(self.path, "rb") as f:
+            left = self.rows
+            while left > 0:
+                n = min(left, self.block_rows)
+                raw = np.fromfile(f, dtype="<f8", count=n * self.width).reshape(n, self.width)
+                if len(raw) != n:
+                    raise ValueError(f"{self.path} shrank while read")
+                left -= n
+                yield {c: raw[:, i].copy() for c, i in zip(columns, index, strict=True)}
+
+
+class _Increasing:
+    """Whether stamps seen block by block are finite and strictly increasing throughout: the
+    usual record, whose join is a merge in file order (:func:`merge_records` copies nothing)."""
+
+    def __init__(self) -> None:
+        self.ok, self._last = True, -np.inf
+
+    def see(self, s: NDArray[np.float64]) -> None:
+        if len(s):
+            self.ok = self.ok and bool(np.all(np.isfinite(s)) and s[0] > self._last
+                                       and np.all(np.diff(s) > 0))
+            self._last = s[-1]
+
+
+def record_metrics(out: Path, outcome: Outcome, hold_from_s: float | None = None,
+                   h_min_m: float = H_MIN_DEFAULT_M, block_rows: int = BLOCK_ROWS
+                   ) -> dict[str, Any]:
+    """:func:`gcs_tools.flight.flight_metrics` of ``merged_series(out)``, to the float, with the
+    records read block by block: memory bounded by ``block_rows``, whatever the flight's
+    length (issue 24 item 6; a 4 h flight's two records are ~1 GB, which
+    :func:`merged_series` holds at once, and more).
+
+    Two passes over the files (:class:`gcs_tools.flight.metrics.FlightMetrics`): the stamps
+    (are they clean?) and the times (how many values each mean has), then the rows, the
+    autopilot's h_d_m joined to each truth row on its stamp by a merge of the two sorted
+    records. Records whose stamps are not finite and strictly increasing (rows forged,
+    duplicated or out of order) are joined in memory by :func:`merge_records` instead."""
+    truth = _RecordBlocks(out / "plant_truth", block_rows)
+    dbg = _RecordBlocks(out / "autopilot_debug", block_rows)
+    acc = FlightMetrics(outcome, hold_from_s=hold_from_s, h_min_m=h_min_m)
+    truth_order, dbg_order = _Increasing(), _Increasing()
+    for block in truth.read(("time_usec", "t_s")):
+        truth_order.see(block["time_usec"])
+        acc.count(block["t_s"])
+    for block in dbg.read(("time_usec",)):
+        dbg_order.see(block["time_usec"])
+    if not (truth_order.ok and dbg_order.ok):
+        return flight_metrics(merged_series(out), outcome, hold_from_s=hold_from_s,
+                              h_min_m=h_min_m)
+    d_stamps, d_h = np.zeros(0), np.zeros(0)  # autopilot rows not yet past the truth's
+    d_blocks = dbg.read(("time_usec", "h_d_m"))
+    d_more = True
+    for block in truth.read(_TRUTH_METRIC_COLUMNS):
+        stamps = block["time_usec"]
+        while d_more and (not len(d_stamps) or d_stamps[-1] < stamps[-1]):
+            nxt = next(d_blocks, None)
+            if nxt is None:
+                d_more = False
+                break
+            d_stamps = np.concatenate((d_stamps, nxt["time_usec"]))
+            d_h = np.concatenate((d_h, nxt["h_d_m"]))
+        h_d = np.full(len(stamps), np.nan)
+        if len(d_stamps):
+            idx = np.clip(np.searchsorted(d_stamps, stamps), 0, len(d_stamps) - 1)
+            ok = d_stamps[idx] == stamps
+            h_d[ok] = d_h[idx[ok]]
+        keep = d_stamps > stamps[-1]  # later truth stamps are larger: only these can match
+        d_stamps, d_h = d_stamps[keep], d_h[keep]
+        acc.add(block | {"h_d_m": h_d})
+    return acc.result()

@@ -13,7 +13,7 @@ from typing import Any
 
 from autopilot.params import ParamSet
 from autopilot.reference import PaperScenario
-from gcs_tools.flight import flight_metrics, merged_series
+from gcs_tools.flight.records import record_metrics
 from gcs_tools.jsonio import json_default, load_json
 from gcs_tools.sitl.settings import checked_params
 from seaskim.outcomes import EXIT_OUTCOME, ExitCode, Outcome, exit_code
@@ -51,7 +51,8 @@ def summarise(args: argparse.Namespace, out: Path, plant_code: int | None,
     flown = not interrupted or _has_rows(out / "plant_truth.f64")
     try:
         if flown:
-            summary |= flight_metrics_of_records(
+            # block by block: the memory does not grow with the flight (issue 24 item 6)
+            summary |= record_metrics(
                 out, outcome, PaperScenario(duration_s=args.duration).descent_end_s,
                 ParamSet(checked_params(args))["H_MIN"])
     except (OSError, ValueError, KeyError) as e:
@@ -84,13 +85,6 @@ def summarise(args: argparse.Namespace, out: Path, plant_code: int | None,
         return ExitCode.WRITE_FAILED
     _print_summary(summary, out)
     return exit_code(outcome)
-
-
-def flight_metrics_of_records(out: Path, outcome: Outcome, hold_from_s: float,
-                              h_min_m: float) -> dict[str, Any]:
-    """:func:`gcs_tools.flight.flight_metrics` of the flight's merged records in ``out``."""
-    return flight_metrics(merged_series(out), outcome, hold_from_s=hold_from_s,
-                          h_min_m=h_min_m)
 
 
 def _has_rows(path: Path) -> bool:
