@@ -33,9 +33,10 @@ Signatures (all arrays float64, C-contiguous)::
 - ``waves`` (5, N): rows ``W_A`` amplitude (m), ``W_OMEGA`` (rad/s), ``W_PHASE`` (rad),
   ``W_K`` wavenumber w^2/g (rad/m), ``W_KK`` kappa k (``WaveField.components``);
 - ``airy``: ``footprint.airy_table`` (a dummy (2, 4) table for a point radar);
-- ``fixed`` (n_frames, 3): eta, eta_dot, eta_ddot of the fixed-point encounter at each frame,
-  precomputed by ``WaveField.fixed_block`` (the phasor fast path) in 1024-frame chunks
-  (``Plant.ensure_frames``); empty for moving encounters or a beam > 0;
+- ``fixed`` (n, 3): eta, eta_dot, eta_ddot of the fixed-point encounter at frames
+  ``P[P_FIXED_BASE]`` .. + n - 1, precomputed by ``WaveField.fixed_block`` (the phasor fast
+  path) in 1024-frame chunks (``Plant.ensure_frames``: the whole flight, or a window that
+  slides along it); empty for moving encounters or a beam > 0;
 - ``rng_sensors``, ``rng_ins``: numpy Generators (numba draws their very streams).
 
 Bit-identity with the numpy code it replaces: the wave sum adds ``eta`` in numpy's pairwise
@@ -94,7 +95,8 @@ P_FIXED = 41  # 1: fixed-point encounter (the wave from ``fixed``)
 P_KAPPA = 42  # +1 head, -1 following, 0 fixed
 P_V0, P_H0, P_SURFACE = 43, 44, 45  # cruise speed, initial height, 1: above the surface
 P_THETA0, P_T0, P_DE0 = 46, 47, 48  # trim pitch, thrust, elevator
-P_SIZE = 49
+P_FIXED_BASE = 49  # the frame of ``fixed``'s first row (the table is a window of the flight)
+P_SIZE = 50
 
 # --- st: the state --------------------------------------------------------------------------
 S_X, S_H, S_V, S_GAMMA, S_THETA, S_Q = 0, 1, 2, 3, 4, 5  # State (spec section 1)
@@ -282,9 +284,9 @@ def _surface(P: NDArray[np.float64], st: NDArray[np.float64], waves: NDArray[np.
     (``S_RETA..``: the footprint average, sitl_plant/footprint.py, or the same point)."""
     frame = st[S_FRAME]
     if P[P_BEAM] == 0.0 and P[P_FIXED] != 0.0:
-        j = int(frame)
-        if j >= fixed.shape[0]:
-            raise IndexError("fixed-encounter wave not precomputed this far "
+        j = int(frame) - int(P[P_FIXED_BASE])
+        if j < 0 or j >= fixed.shape[0]:
+            raise IndexError("fixed-encounter wave not precomputed for this frame "
                              "(Plant.ensure_frames)")
         e0, e1, e2 = fixed[j, 0], fixed[j, 1], fixed[j, 2]
         st[S_ETA], st[S_ETA_DOT], st[S_ETA_DDOT] = e0, e1, e2

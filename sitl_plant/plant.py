@@ -205,6 +205,7 @@ class Plant:
             self._airy = np.zeros((2, 4))
         self._fixed_point = config.encounter == "fixed" and alt.beam_rad == 0.0
         self._fixed_buf = np.zeros((0, 3))
+        self._fixed_base = 0  # the frame of the table's first row (a multiple of the chunk)
         self._fixed_rows = 0
         self._out_m = np.zeros(_core.M_SIZE)
         self._out_t = np.zeros(_core.T_SIZE)
@@ -214,26 +215,42 @@ class Plant:
                                      self._out_m, self._out_t)
         self.reset()
 
-    def ensure_frames(self, n: int) -> None:
-        """Precompute the fixed-point encounter's wave for frames 0..n-1 (whole 1024-frame
-        ``WaveField.fixed_block`` chunks; a no-op for moving encounters or a beam > 0)."""
-        if not self._fixed_point or n <= self._fixed_rows:
+    def ensure_frames(self, n: int, from_frame: int = 0) -> None:
+        """Precompute the fixed-point encounter's wave for frames ``from_frame``..n-1 (whole
+        1024-frame ``WaveField.fixed_block`` chunks; a no-op for moving encounters or a beam
+        > 0). Chunks wholly before ``from_frame`` are dropped: the SITL, which flies for as
+        long as it is asked and never goes back, keeps a window of a few thousand frames
+        instead of a table that grows with the flight (24 B a frame: 35 MB, doubled while it
+        grew, in a 4 h flight; issue 24 item 6). A chunk's values do not depend on the
+        others, so a frame's wave is the same whatever the window."""
+        if not self._fixed_point:
             return
-        rows = -(-n // _FIXED_CHUNK) * _FIXED_CHUNK
-        if rows > self._fixed_buf.shape[0]:  # grow by doubling (the SITL flies unbounded)
-            buf = np.zeros((max(rows, 2 * self._fixed_buf.shape[0]), 3))
-            buf[:self._fixed_rows] = self._fixed_buf[:self._fixed_rows]
+        lo = from_frame // _FIXED_CHUNK * _FIXED_CHUNK
+        base, rows = self._fixed_base, self._fixed_rows
+        if base <= lo < base + _FIXED_CHUNK and n <= base + rows:
+            return
+        if lo < base or lo >= base + rows:  # back before the window (a reset), or past it
+            base, rows = lo, 0
+        elif lo > base:  # slide: drop the chunks before from_frame's
+            drop = lo - base
+            self._fixed_buf[:rows - drop] = self._fixed_buf[drop:rows]
+            base, rows = lo, rows - drop
+        hi = max(-(-n // _FIXED_CHUNK) * _FIXED_CHUNK, base + rows)
+        if hi - base > self._fixed_buf.shape[0]:  # grow by doubling (kept when it slides)
+            buf = np.zeros((max(hi - base, 2 * self._fixed_buf.shape[0]), 3))
+            buf[:rows] = self._fixed_buf[:rows]
             self._fixed_buf = buf
         dt = self.config.frame_dt_s
         # one BLAS thread: each chunk is a small complex matrix product, which OpenBLAS's
         # thread pool makes ~35 times slower on 2 cores (benchmarks/inprocess.py)
         with threadpool_limits(1, user_api="blas"):
-            for base in range(self._fixed_rows, rows, _FIXED_CHUNK):
-                block = self.waves.fixed_block(base * dt, dt, _FIXED_CHUNK)
+            for start in range(base + rows, hi, _FIXED_CHUNK):
+                block = self.waves.fixed_block(start * dt, dt, _FIXED_CHUNK)
                 for col in range(3):
-                    self._fixed_buf[base:base + _FIXED_CHUNK, col] = block[col]
-        self._fixed_rows = rows
-        _core.core_set_fixed(self._core, self._fixed_buf[:rows])
+                    self._fixed_buf[start - base:start - base + _FIXED_CHUNK, col] = block[col]
+        self._fixed_base, self._fixed_rows = base, hi - base
+        self._P[_core.P_FIXED_BASE] = base
+        _core.core_set_fixed(self._core, self._fixed_buf[:hi - base])
 
     def core_arrays(self) -> CoreArrays:
         """The arrays and Generators the compiled functions take, shared with this plant (a

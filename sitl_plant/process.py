@@ -251,8 +251,8 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
             if status == _frame.FRAME_NEXT:
                 k += 1
                 datagram = datagram_out()
-                if k >= fixed_ready:
-                    plant.ensure_frames(k + 2 + _FIXED_AHEAD)
+                if k >= fixed_ready:  # a window that slides: memory flat however long
+                    plant.ensure_frames(k + 2 + _FIXED_AHEAD, from_frame=k)
                     fixed_ready = k + _FIXED_AHEAD
                 if opts.speed:
                     pause = t_wall0 + k * frame_wall_s - clock()

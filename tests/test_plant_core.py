@@ -100,6 +100,46 @@ def test_fixed_table_is_the_phasor_block_chunk_by_chunk() -> None:
         assert np.array_equal(fixed[base:base + 1024], block)
 
 
+def _fly_windowed(plant: Plant, n: int, ahead: int) -> np.ndarray:
+    """The Plant methods' frames, the fixed wave in a window ``ahead`` frames past the frame
+    flown, as the SITL loop keeps it (sitl_plant/process.py)."""
+    rows = []
+    for k in range(n):
+        plant.ensure_frames(k + 2 + ahead, from_frame=k)
+        m = plant.measure()
+        applied = plant.set_actuators(*_command(k, plant.trim.thrust_n, plant.trim.elevator_rad))
+        rows.append((*m, *plant.truth(), *applied))
+        _core.core_advance(plant.core)
+    return np.array(rows, dtype=float)
+
+
+def test_a_sliding_fixed_table_flies_the_same_frames_in_bounded_memory() -> None:
+    """Given the fixed encounter, when the wave table is a window sliding along 6000 frames
+    (issue 24 item 6), then every frame is the one the whole table gives, bit for bit; the
+    table never holds more than a few chunks; and a reset goes back to frame 0's wave."""
+    whole, windowed = Plant(PlantConfig(seed=9, **NOISY)), Plant(PlantConfig(seed=9, **NOISY))  # type: ignore[arg-type]
+    n = 6000
+    whole.ensure_frames(n + 2)
+    want = _fly_windowed(whole, n, ahead=n)  # from_frame=k, covered: never slides
+    got = _fly_windowed(windowed, n, ahead=300)
+    assert np.array_equal(got, want, equal_nan=True)  # NaN: the radar's dropouts
+    assert windowed.core_arrays().fixed.shape[0] <= 3 * 1024
+    assert windowed.core_arrays().P[_core.P_FIXED_BASE] == 5 * 1024
+    windowed.reset()
+    whole.reset()
+    assert windowed.truth() == whole.truth()
+    assert windowed.core_arrays().P[_core.P_FIXED_BASE] == 0
+
+
+def test_a_frame_before_the_fixed_window_is_refused() -> None:
+    plant = Plant(PlantConfig())
+    plant.ensure_frames(4000, from_frame=3000)
+    a = plant.core_arrays()
+    a.st[_core.S_FRAME] = 2000.0
+    with pytest.raises(IndexError, match="ensure_frames"):
+        _core.plant_advance(a.P, a.st, a.waves, a.airy, a.fixed, a.rng_ins)
+
+
 def test_a_frame_past_the_fixed_table_is_refused() -> None:
     plant = Plant(PlantConfig())
     a = plant.core_arrays()
