@@ -6,10 +6,11 @@ item 6).
 
 Samples every 0.5 s the RSS (and its anonymous part) of the gcs process, the sitl-plant and
 the autopilot, and the simulated time flown (the plant's truth record size). For each process:
-the RSS once warmed up (at ``--warm-up`` simulated seconds, or a tenth of the flight if that
-is earlier), at the last sample in flight, its growth between the two (MB and %), the growth
-per simulated hour fitted over the second half of the flight (a leak grows linearly; a
-warm-up does not) and the curve at each tenth of the flight. For gcs also its peak RSS over
+the RSS once warmed up (the median over the tenth of the flight from ``--warm-up``, default
+from a tenth of the flight on) and at the end of the flight (the median over its last tenth),
+the growth between the two (MB and %) and the largest sample, the growth per simulated hour
+fitted over the second half of the flight (a leak grows linearly; a warm-up does not), the
+curve at each tenth of the flight and every sample. For gcs also its peak RSS over
 the whole run, the summary included: the kernel's high-water mark of gcs alone (``VmHWM``,
 sampled up to its last 0.5 s) and ``ru_maxrss`` from ``wait4`` (gcs or one of its children,
 whichever peaked higher); and the .rrd's size.
@@ -78,39 +79,55 @@ def _slope_mb_per_h(t: np.ndarray, y: np.ndarray) -> float:
     return float(np.polyfit(t, y, 1)[0] * 3600) if len(t) > 2 else 0.0
 
 
+def _median_in(t: np.ndarray, r: np.ndarray, lo: float, hi: float) -> float:
+    """The median RSS of the samples with lo <= t < hi (the nearest sample if none)."""
+    sel = (t >= lo) & (t < hi)
+    return float(np.median(r[sel])) if sel.any() else float(r[min(int(np.searchsorted(t, lo)),
+                                                                   len(r) - 1)])
+
+
 def _report(samples: list[tuple[float, float, float]], t_end: float,
-            warm_up_s: float) -> dict[str, Any]:
-    """One process's numbers from its (sim s, RSS MB, anonymous MB) samples in flight."""
+            warm_up_s: float | None) -> dict[str, Any]:
+    """One process's numbers from its (sim s, RSS MB, anonymous MB) samples in flight.
+
+    Warmed up: the median of the samples in the tenth of the flight that starts at
+    ``warm_up_s`` (default a tenth of the flight); the end: the median of the samples in the
+    flight's last tenth (before its last 0.5 s, which may hold the end of the flight). Growth
+    is between the two: medians, as a process's RSS wobbles by a few MB around its level
+    (buffers allocated and freed per flush); the largest sample is reported too."""
     a = np.array(samples)
     t, r, anon = a[:, 0], a[:, 1], a[:, 2]
     flying = t < t_end  # not the end (the flight is over: summary, files closed)
     if flying.sum() > 2:
         t, r, anon = t[flying], r[flying], anon[flying]
     half = t >= t[-1] / 2
-    warm_at = min(warm_up_s, t[-1] / 10)
-    warm = float(r[t >= warm_at][0])
+    tenth = t_end / 10
+    warm_at = tenth if warm_up_s is None else min(warm_up_s, t_end - 2 * tenth)
+    warm = _median_in(t, r, warm_at, warm_at + tenth)
+    end = _median_in(t, r, t_end - tenth, t_end)
     marks = [int(np.searchsorted(t, f * t[-1])) for f in np.linspace(0.1, 1.0, 10)]
     curve = [[round(float(t[min(i, len(t) - 1)]), 1), round(float(r[min(i, len(t) - 1)]), 1)]
              for i in marks]
-    return {"warm_at_sim_s": round(float(warm_at), 1), "rss_mb_warm": round(warm, 1),
-            "rss_mb_last_in_flight": round(float(r[-1]), 1),
+    return {"warm_from_sim_s": round(float(warm_at), 1), "rss_mb_warm": round(warm, 1),
+            "rss_mb_end_of_flight": round(end, 1),
+            "growth_mb": round(end - warm, 1), "growth_pct": round(100 * (end - warm) / warm, 2),
             "rss_mb_max_in_flight": round(float(r.max()), 1),
-            "growth_mb": round(float(r[-1]) - warm, 1),
-            "growth_pct": round(100 * (float(r[-1]) - warm) / warm, 2),
             "growth_max_pct": round(100 * (float(r.max()) - warm) / warm, 2),
             "growth_mb_per_sim_hour_second_half": round(_slope_mb_per_h(t[half], r[half]), 2),
             "anon_growth_mb_per_sim_hour_second_half":
                 round(_slope_mb_per_h(t[half], anon[half]), 2),
-            "rss_curve_sim_s_mb": curve}
+            "rss_curve_sim_s_mb": curve,
+            "samples_sim_s_mb": [[round(float(x), 1), round(float(y), 1)]
+                                 for x, y in zip(t, r, strict=True)]}
 
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=1200.0)
     p.add_argument("--rerun", default="file")
-    p.add_argument("--warm-up", type=float, default=300.0, metavar="S",
+    p.add_argument("--warm-up", type=float, default=None, metavar="S",
                    help="simulated seconds after which a process counts as warmed up "
-                        "(at most a tenth of the flight; default 300)")
+                        "(default: a tenth of the flight)")
     p.add_argument("--env", action="append", default=[], metavar="NAME=VALUE",
                    help="extra environment for gcs sim (repeatable), e.g. MALLOC_ARENA_MAX=2")
     p.add_argument("--json", type=Path, default=None)
