@@ -33,14 +33,16 @@ class _Child:
     read: a child writing to a pipe nobody reads would block once it is full."""
 
     def __init__(self, name: str, argv: list[str], quiet: bool,
-                 echo: Callable[[str], None], stopped_codes: frozenset[int]) -> None:
+                 echo: Callable[[str], None], stopped_codes: frozenset[int] = frozenset()
+                 ) -> None:
         self.name = name
         self._echo = echo
         self.stopped_codes = stopped_codes
         """The exit codes by which this child says a stop signal ended it (README, "Exit
         codes": sitl-plant 130, the autopilot 0)."""
         # born with SIGINT/SIGTERM/SIGHUP blocked until its stop flag is in place: a Ctrl-C
-        # to the whole process group during its start-up sets its flag, never kills it
+        # to the whole process group during its start-up sets its flag, never kills it (a
+        # child that never installs it only stops by stop()'s kill after its timeout)
         with stop_signals_blocked():
             self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                          text=True, bufsize=1)

@@ -30,6 +30,11 @@ def outcome_of(plant_code: int | None, ap_code: int | None) -> Outcome:
         return Outcome.OUTPUT_ERROR  # a full disk, not a dead process (it said which file)
     outcome = EXIT_OUTCOME.get(plant_code if plant_code is not None else -1,
                                Outcome.PLANT_DIED)
+    if outcome == Outcome.COMPLETED and ap_code == ExitCode.LINK_LOST:
+        # the plant flew to the end, then the autopilot's link timeout (0.5 s paced) ran out
+        # before gcs stopped it (a slow exit of the plant on a busy machine): no death. An
+        # autopilot gone earlier leaves the plant without replies: link_lost, not completed
+        return outcome
     if (outcome in (Outcome.COMPLETED, Outcome.LINK_LOST) and ap_code is not None
             and ap_code not in AUTOPILOT_STOPPED):
         outcome = Outcome.AUTOPILOT_DIED
