@@ -308,6 +308,8 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
                     serve_plant(got)
                 continue
             events = sel.select(max(0.0, min(0.1, next_telemetry - now)))
+            if stop:  # stopped while waiting (gcs sim's stop after the flight): not a loss
+                break
             now = time.monotonic()
             if last_plant is not None and not link_lost and \
                     now - last_plant > opts.plant_timeout_s:
