@@ -43,9 +43,10 @@ Named records (numba record dtypes, ``seaskim.layout``), each written once:
 - ``waves`` (:class:`WaveComponents`, ``WaveField.components``): the sea's N components,
   amplitude, frequency, phase, wavenumber and kappa times it, each a contiguous (N,) array;
 - ``airy``: ``footprint.airy_table`` (a dummy (2, 4) table for a point radar);
-- ``fixed`` (n_frames :data:`FIXED_WAVE` records): the fixed-point encounter's surface at
-  each frame, precomputed by ``WaveField.fixed_block`` (the phasor fast path) in 1024-frame chunks
-  (``Plant.ensure_frames``); empty for moving encounters or a beam > 0;
+- ``fixed`` (:data:`FIXED_WAVE` records): the fixed-point encounter's surface at frames
+  ``cfg.fixed_base_frame`` .. + n - 1, precomputed by ``WaveField.fixed_block`` (the phasor
+  fast path) in 1024-frame chunks (``Plant.ensure_frames``: the whole flight, or a window that
+  slides along it); empty for moving encounters or a beam > 0;
 - ``rng_sensors``, ``rng_ins``: numpy Generators (numba draws their very streams).
 
 Bit-identity with the numpy code it replaces: the wave sum adds ``eta`` in numpy's pairwise
@@ -114,6 +115,7 @@ CONFIG = np.dtype([
     ("envelope", record_dtype(EnvelopeLimits)),  # as configured
     ("stall_hold_frames", np.float64),  # envelope.stall_hold_s / frame_dt_s
     ("fixed_encounter", np.bool_),  # the fixed point: a point radar's wave from ``fixed``
+    ("fixed_base_frame", np.int64),  # the frame of ``fixed``'s first record (a window)
     ("kappa", np.float64),  # +1 head, -1 following, 0 fixed
     ("cruise_speed_m_s", np.float64), ("initial_height_m", np.float64),
     ("above_surface", np.bool_),  # the initial height is above the local surface (not msl)
@@ -321,8 +323,9 @@ def _surface(c: Record, s: Record, waves: WaveComponents, airy: NDArray[np.float
     (``s.radar_eta_*``: the footprint average, sitl_plant/footprint.py, or the same point)."""
     frame = s.frame
     if not c.footprint and c.fixed_encounter:
-        if frame >= fixed.shape[0]:
-            raise IndexError("fixed-encounter wave not precomputed this far "
+        frame -= c.fixed_base_frame  # the table is a window of the flight
+        if frame < 0 or frame >= fixed.shape[0]:
+            raise IndexError("fixed-encounter wave not precomputed for this frame "
                              "(Plant.ensure_frames)")
         f = fixed[frame]
         e0, e1, e2 = f.eta_m, f.eta_dot_m_s, f.eta_ddot_m_s2

@@ -76,9 +76,13 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     steps = CompileSteps("sitl-plant", 2, log)  # a cold start compiles for tens of seconds
     with steps.step("the plant"):
         plant = Plant(config)
-    with steps.step("the flight core"):
-        warm_up_frame(config)
+    if not stop:  # a signal during a compile: stop at the step's end, nothing written
+        with steps.step("the flight core"):
+            warm_up_frame(config)
     steps.finish()
+    if stop:
+        print(f"sitl-plant: stopped by {stop.signame} before the flight", file=log, flush=True)
+        return ExitCode.INTERRUPTED
     frame_us = frame_period_us(config.sensor_rate_hz)
     # a fresh session id per process run tells the autopilot that a new simulation started
     link = PlantLockstep(frame_us, opts.sysid, PLANT_COMPID, opts.sysid,
@@ -257,8 +261,8 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
             if status == _frame.FRAME_NEXT:
                 k += 1
                 datagram = datagram_out()
-                if k >= fixed_ready:
-                    plant.ensure_frames(k + 2 + _FIXED_AHEAD)
+                if k >= fixed_ready:  # a window that slides: memory flat however long
+                    plant.ensure_frames(k + 2 + _FIXED_AHEAD, from_frame=k)
                     fixed_ready = k + _FIXED_AHEAD
                 if opts.speed:
                     pause = t_wall0 + k * frame_wall_s - clock()

@@ -13,11 +13,12 @@ from typing import Any
 
 from autopilot.params import ParamSet
 from autopilot.reference import PaperScenario
-from gcs_tools.flight import flight_metrics, merged_series
+from gcs_tools.flight.records import record_metrics
 from gcs_tools.jsonio import json_default, load_json
 from gcs_tools.sitl.settings import checked_params
 from seaskim.outcomes import EXIT_OUTCOME, ExitCode, Outcome, exit_code
 from seaskim.procutil import write_text_atomic
+from sitl_plant.process import TRUTH_COLUMNS
 
 AUTOPILOT_STOPPED = (0, -signal.SIGTERM)
 """The autopilot's exit codes of a flight that went well (it exits, or gcs sim stops it)."""
@@ -29,6 +30,11 @@ def outcome_of(plant_code: int | None, ap_code: int | None) -> Outcome:
         return Outcome.OUTPUT_ERROR  # a full disk, not a dead process (it said which file)
     outcome = EXIT_OUTCOME.get(plant_code if plant_code is not None else -1,
                                Outcome.PLANT_DIED)
+    if outcome == Outcome.COMPLETED and ap_code == ExitCode.LINK_LOST:
+        # the plant flew to the end, then the autopilot's link timeout (0.5 s paced) ran out
+        # before gcs stopped it (a slow exit of the plant on a busy machine): no death. An
+        # autopilot gone earlier leaves the plant without replies: link_lost, not completed
+        return outcome
     if (outcome in (Outcome.COMPLETED, Outcome.LINK_LOST) and ap_code is not None
             and ap_code not in AUTOPILOT_STOPPED):
         outcome = Outcome.AUTOPILOT_DIED
@@ -36,26 +42,34 @@ def outcome_of(plant_code: int | None, ap_code: int | None) -> Outcome:
 
 
 def summarise(args: argparse.Namespace, out: Path, plant_code: int | None,
-              ap_code: int | None, wall_s: float) -> int:
-    """Write OUT/summary.json, print the summary; the flight's exit code."""
+              ap_code: int | None, wall_s: float, interrupted: bool = False) -> int:
+    """Write OUT/summary.json, print the summary; the flight's exit code.
+
+    ``interrupted`` (a stop signal before the flight ended): outcome ``interrupted``, exit
+    130, the metrics of the frames flown so far; before the first frame (the plant's truth
+    record absent or empty) no metrics at all, ``sim_time_s`` 0 and ``steps`` 0."""
     plant_sum = load_json(out / "plant_summary.json")
     ap_sum = load_json(out / "autopilot_summary.json")
-    outcome = outcome_of(plant_code, ap_code)
+    outcome = Outcome.INTERRUPTED if interrupted else outcome_of(plant_code, ap_code)
     summary: dict[str, Any] = {"outcome": outcome, "plant_exit_code": plant_code,
                                "autopilot_exit_code": ap_code}
+    flown = not interrupted or _has_rows(out / "plant_truth.f64")
     try:
-        series = merged_series(out)
-        summary |= flight_metrics(
-            series, outcome, hold_from_s=PaperScenario(duration_s=args.duration).descent_end_s,
-            h_min_m=ParamSet(checked_params(args))["H_MIN"])
+        if flown:
+            # block by block: the memory does not grow with the flight (issue 24 item 6)
+            summary |= record_metrics(
+                out, outcome, PaperScenario(duration_s=args.duration).descent_end_s,
+                ParamSet(checked_params(args))["H_MIN"])
     except (OSError, ValueError, KeyError) as e:
         summary["error"] = f"could not read the flight records: {e}"
+        flown = False
     summary |= {
         "controller": args.controller, "sea_state": args.sea_state, "preset": args.preset,
         "encounter": args.encounter, "seed": args.seed,
-        "sim_time_s": plant_sum.get("sim_time_s", 0.0), "wall_time_s": wall_s,
-        "plant_wall_time_s": plant_sum.get("wall_time_s"),
-        "steps": plant_sum.get("frames", 0), "rtf": plant_sum.get("rtf", 0.0),
+        "sim_time_s": plant_sum.get("sim_time_s", 0.0) if flown else 0.0,
+        "wall_time_s": wall_s, "plant_wall_time_s": plant_sum.get("wall_time_s"),
+        "steps": plant_sum.get("frames", 0) if flown else 0,
+        "rtf": plant_sum.get("rtf", 0.0) if flown else 0.0,
         "retransmits": plant_sum.get("retransmits", 0),
         "dropped_datagrams": plant_sum.get("dropped_datagrams", 0)
         + ap_sum.get("dropped_datagrams", 0),
@@ -76,6 +90,14 @@ def summarise(args: argparse.Namespace, out: Path, plant_code: int | None,
         return ExitCode.WRITE_FAILED
     _print_summary(summary, out)
     return exit_code(outcome)
+
+
+def _has_rows(path: Path) -> bool:
+    """Whether the truth record at ``path`` holds a whole row (a frame was flown)."""
+    try:
+        return path.stat().st_size >= 8 * len(TRUTH_COLUMNS)
+    except OSError:
+        return False
 
 
 def describe_exit(code: int | None) -> str:
