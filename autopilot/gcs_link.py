@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import struct
-import time
 from collections.abc import Callable
 from importlib import metadata
 from typing import Any
@@ -23,8 +22,18 @@ from typing import Any
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.gcs_routes import Routed, Station, StreamRates
-from autopilot.gcs_wire import GcsCounters, SigningMAVLink, Sink
-from autopilot.gnss import HOME_LAT_DEG, HOME_LON_DEG, GnssFix, gnss_fix, track_position
+from autopilot.gcs_wire import (
+    GcsCounters,
+    SigningMAVLink,
+    Sink,
+    cm_per_s,
+    deg_e7,
+    gps_raw_int,
+    mm,
+    param_id,
+    signing_timestamp_now,
+)
+from autopilot.gnss import HOME_LAT_DEG, HOME_LON_DEG, gnss_fix, track_position
 from autopilot.mission import Item, MissionProtocol, MissionRunner, mission_current
 from autopilot.params import BY_NAME, TABLE, ParamError
 from autopilot.protocol_version import MSG_ID as PROTOCOL_VERSION_ID
@@ -75,7 +84,7 @@ class GcsLink:
             self.mav.signing.sign_outgoing = True
             self.mav.signing.link_id = 0
             self.mav.signing.allow_unsigned_callback = lambda mav, msg_id: False
-            self.mav.signing.timestamp = _signing_timestamp_now()
+            self.mav.signing.timestamp = signing_timestamp_now()
         self.counters = GcsCounters()
         self._text_id = 0
         self.rates = StreamRates(DEFAULT_RATES_HZ, _MAX_RATE_HZ)
@@ -259,7 +268,7 @@ class GcsLink:
     def _on_param_request_read(self, msg: Any, now: float) -> None:
         index = msg.param_index
         if index == -1:  # only -1 means "by name" (MAVLink PARAM_REQUEST_READ)
-            name = _param_id(msg.param_id)
+            name = param_id(msg.param_id)
             if name not in BY_NAME:
                 self.statustext(f"unknown parameter {name}", M.MAV_SEVERITY_WARNING)
                 return
@@ -270,7 +279,7 @@ class GcsLink:
         self._send(self._param_value(index))
 
     def _on_param_set(self, msg: Any, now: float) -> None:
-        name = _param_id(msg.param_id)
+        name = param_id(msg.param_id)
         if name not in BY_NAME:
             self.statustext(f"param set refused: unknown parameter {name}",
                             M.MAV_SEVERITY_WARNING)
@@ -525,10 +534,10 @@ class GcsLink:
             vx = s.v_m_s * math.cos(s.gamma_rad)
             vz = -s.v_m_s * math.sin(s.gamma_rad)
             return M.MAVLink_global_position_int_message(
-                boot_ms, _deg_e7(lat), _deg_e7(lon), _mm(s.h_cal_m),
-                _mm(s.h_cal_m), _cm(vx), 0, _cm(vz), 0)
+                boot_ms, deg_e7(lat), deg_e7(lon), mm(s.h_cal_m),
+                mm(s.h_cal_m), cm_per_s(vx), 0, cm_per_s(vz), 0)
         if msg_id == M.MAVLINK_MSG_ID_GPS_RAW_INT:
-            return _gps_raw_int(int(s.t_s * 1e6), gnss_fix(s.x_m, s.h_cal_m, s.v_m_s,
+            return gps_raw_int(int(s.t_s * 1e6), gnss_fix(s.x_m, s.h_cal_m, s.v_m_s,
                                                            s.gamma_rad))
         if msg_id == M.MAVLINK_MSG_ID_ALTITUDE:
             # common.xml: altitude_terrain is the altitude above terrain (here the radar
@@ -581,43 +590,8 @@ def _frame(param: float) -> int:
     return int(param) if math.isfinite(param) and param == int(param) else -1
 
 
-def _gps_raw_int(time_usec: int, f: GnssFix) -> Any:
-    """GPS_RAW_INT from a gnss.GnssFix (degE7, mm MSL, HDOP x 100, cm/s, cdeg, mm, degE5)."""
-    cog = int(round(math.degrees(f.course_rad) * 100)) % 36000
-    return M.MAVLink_gps_raw_int_message(
-        time_usec, M.GPS_FIX_TYPE_3D_FIX, _deg_e7(f.lat_deg), _deg_e7(f.lon_deg),
-        _mm(f.alt_msl_m), int(round(f.hdop * 100)), int(round(f.vdop * 100)),
-        max(0, min(UINT16_MAX - 1, int(round(f.ground_speed_m_s * 100)))), cog, f.satellites,
-        _mm(f.alt_msl_m),  # alt_ellipsoid: no geoid model, the same as MSL
-        int(f.h_acc_m * 1000), int(f.v_acc_m * 1000), int(f.vel_acc_m_s * 1000), 0,
-        0)  # hdg_acc 0 (unknown); yaw 0: this receiver gives no yaw
-
-
-def _deg_e7(deg: float) -> int:
-    return int(round(deg * 1e7))
-
-
-def _param_id(raw: Any) -> str:
-    if isinstance(raw, bytes):
-        raw = raw.decode(errors="replace")
-    return str(raw).split("\x00", 1)[0]
-
-
-def _mm(x_m: float) -> int:
-    return int(round(x_m * 1000)) if math.isfinite(x_m) else 0
-
-
-def _cm(x_m_s: float) -> int:
-    return max(-32768, min(32767, int(round(x_m_s * 100)))) if math.isfinite(x_m_s) else 0
-
-
 def _version() -> list[int]:
     try:
         return [int(x) for x in metadata.version("seaskim").split(".")[:3]]
     except (metadata.PackageNotFoundError, ValueError):
         return [0, 0, 0]
-
-
-def _signing_timestamp_now() -> int:
-    """MAVLink signing time: 10 us units since 2015-01-01."""
-    return int((time.time() - 1420070400) * 100_000)

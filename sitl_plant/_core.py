@@ -50,19 +50,12 @@ Named records (numba record dtypes, ``seaskim.layout``), each written once:
 - ``rng_sensors``, ``rng_ins``: numpy Generators (numba draws their very streams).
 
 Bit-identity with the numpy code it replaces: the wave sum adds ``eta`` in numpy's pairwise
-order (:func:`_pairwise_sum`) and forms its rates with ``np.dot`` (BLAS, as numpy's ``@``);
-the INS speed uses CPython's ``math.hypot`` algorithm (``seaskim._kernels.hypot``: libm's
-hypot differs in the last bit in ~0.2 % of cases). ``np.dot`` in compiled code calls
-scipy's BLAS, numpy's ``@`` numpy's: both OpenBLAS ddot kernels, which agree bit for bit
-on this machine (tests/test_plant_core.py, tests/test_waves.py and the golden traces check it).
-
-The Generator arguments are slow to pass from Python (numba unboxes each through ctypes, ~15-30
-us a call), so the Python wrappers call :func:`core_measure` / :func:`core_advance` on a
-:class:`PlantCore` struct (:func:`make_core`) that holds the arrays and the Generators, unboxed
-once; compiled callers pass the arrays and Generators directly.
-
-numba's cache stamps a function with its own file only; :func:`cache_depends_on` makes this
-module's cache stale when a module whose functions it compiles in changes.
+order (:func:`_pairwise_sum`), its rates by ``np.dot`` (scipy's and numpy's OpenBLAS ddot
+agree bit for bit here), the INS speed by CPython's ``hypot`` (``seaskim._kernels.hypot``).
+Generators are slow to pass from Python (~15-30 us a call), so the Python wrappers call
+:func:`core_measure` / :func:`core_advance` on a :class:`PlantCore` (:func:`make_core`) that
+holds the arrays and the Generators unboxed once; compiled callers pass them directly. The
+cache: ``seaskim._jit.cache_depends_on``.
 """
 
 from __future__ import annotations
@@ -554,9 +547,7 @@ def plant_status(st: Records) -> int:
 
 # --- the struct the Python wrappers pass (the Generators unboxed once) ----------------------
 @structref.register
-class PlantCoreType(types.StructRef):
-    """numba type of :class:`PlantCore`."""
-
+class PlantCoreType(types.StructRef):  # numba's type of PlantCore
     def preprocess_fields(self, fields: tuple[tuple[str, types.Type], ...]
                           ) -> tuple[tuple[str, types.Type], ...]:
         return tuple((name, types.unliteral(typ)) for name, typ in fields)
@@ -600,12 +591,10 @@ def core_set_fixed(c: PlantCore, fixed: Records) -> None:
 
 
 @njit(cache=True)
-def core_measure(c: PlantCore) -> None:
-    """:func:`plant_measure` into ``c.measurement``."""
+def core_measure(c: PlantCore) -> None:  # plant_measure into c.measurement
     plant_measure(c.config, c.state, c.ring, c.rng_sensors, c.rng_ins, c.measurement)
 
 
 @njit(cache=True)
-def core_advance(c: PlantCore) -> None:
-    """:func:`plant_advance`."""
+def core_advance(c: PlantCore) -> None:  # plant_advance
     plant_advance(c.config, c.state, c.waves, c.airy, c.fixed, c.rng_ins)
