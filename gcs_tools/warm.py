@@ -108,10 +108,15 @@ class _Worker:
         self.stderr: list[str] = []
         self.proc = subprocess.Popen([sys.executable, "-m", "gcs_tools.warm", *chain],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        self._err = threading.Thread(target=self._pump_err, daemon=True)
-        self._out = threading.Thread(target=self._pump_out, daemon=True)
-        self._err.start()
-        self._out.start()
+        try:
+            self._err = threading.Thread(target=self._pump_err, daemon=True)
+            self._out = threading.Thread(target=self._pump_out, daemon=True)
+            self._err.start()
+            self._out.start()
+        except BaseException:  # interrupted before the caller holds it: leave nothing behind
+            self.proc.kill()
+            self.proc.wait()
+            raise
 
     def _pump_err(self) -> None:
         assert self.proc.stderr is not None
@@ -149,8 +154,7 @@ def warm(targets: list[str] | None = None, workers: int | None = None,
             raise ValueError(f"unknown target {n!r} (choose from {', '.join(TARGETS)})")
     report = WarmReport()
     t0 = time.monotonic()
-    running = [_Worker(chain, report)
-               for chain in plan(names, max(1, workers or os.cpu_count() or 1))]
+    running: list[_Worker] = []
 
     def status() -> str:
         done = ", ".join(f"{n} {s:.1f} s" for n, s in report.seconds.items())
@@ -159,7 +163,9 @@ def warm(targets: list[str] | None = None, workers: int | None = None,
                 + (f" [{done}]" if done else "")
                 + (f"; on {busy} ({time.monotonic() - t0:.0f} s)" if busy else ""))
 
-    try:
+    try:  # the workers are started inside: an interrupt while starting them stops those begun
+        for chain in plan(names, max(1, workers or os.cpu_count() or 1)):
+            running.append(_Worker(chain, report))
         n_done = 0
         while running:
             for w in [w for w in running if w.proc.poll() is not None]:

@@ -20,7 +20,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from autopilot.vehicle import DEBUG_COLUMNS
 from gcs_tools.jsonio import load_json
@@ -112,12 +112,7 @@ def signal_trial(out: Path, rng: random.Random, max_delay_s: float = 4.0,
                 t.problems.append(f"{name}: {e}")
     if proc.returncode == 0 and not (out / "summary.json").exists():
         t.problems.append("exit 0 without summary.json")
-    t.problems += [f"left {p.name}" for p in out.glob(".*.tmp")]
-    end = time.monotonic() + 2.0
-    while any(_alive(k) for k in kids) and time.monotonic() < end:
-        time.sleep(0.02)
-    t.problems += [f"child {k} still running" for k in kids if _alive(k)]
-    return t
+    return _leftovers(t, out, kids)
 
 
 PHASES = ("gcs_started", "autopilot_spawned", "autopilot_flag", "plant_spawned", "flying",
@@ -316,6 +311,12 @@ def group_signal_trial(out: Path, rng: random.Random, phase: str | None = None,
                 t.problems.append(f"{stem}.json: {e}")
             if data.stat().st_size % row_bytes:
                 t.problems.append(f"{stem}.f64: a torn last row")
+    return _leftovers(t, out, kids)
+
+
+def _leftovers(t: Any, out: Path, kids: list[int]) -> Any:
+    """Add to ``t.problems`` the temporary files left in ``out`` and the children still
+    running 2 s on; returns ``t``."""
     t.problems += [f"left {p.name}" for p in out.glob(".*.tmp")]
     end = time.monotonic() + 2.0
     while any(_alive(k) for k in kids) and time.monotonic() < end:
