@@ -84,18 +84,19 @@ def test_full_disk_under_gcs_sim_is_output_error(tmp_path: Path) -> None:
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root")
 def test_gcs_sim_on_a_full_tmpfs(tmp_path: Path) -> None:
-    """--out on a 16 MiB tmpfs: exit 8, the full path named, no traceback, no child left, the
-    rows written before readable, summary.json whole or absent (16 MiB: the first half
-    second's batches of every file fit, at ~300x; with 4 MiB the tlog's first batch alone
-    could fill the disk before the truth record's first)."""
+    """--out on a 64 MiB tmpfs: exit 8, the full path named, no traceback, no child left, the
+    rows written before readable, summary.json whole or absent (64 MiB: the first half
+    second's batches of every file fit even at ~600x, ~860 B a frame without the recording;
+    with 16 MiB the tlog's and the debug record's first batches could fill the disk before
+    the truth record's first, as 4 MiB did at ~300x)."""
     mnt = tmp_path / "small"
     mnt.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(mnt)],
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64m", "tmpfs", str(mnt)],
                        capture_output=True, text=True)
     if r.returncode != 0:
         pytest.skip(f"cannot mount tmpfs: {r.stderr}")
     try:
-        r = subprocess.run(_sim(mnt, "--duration", "600"), capture_output=True,
+        r = subprocess.run(_sim(mnt, "--duration", "3000"), capture_output=True,
                            text=True, env=ENV, timeout=180)
         assert r.returncode == ExitCode.WRITE_FAILED, r.stderr[-3000:]
         assert "Traceback" not in r.stdout + r.stderr, r.stderr[-3000:]

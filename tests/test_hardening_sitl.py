@@ -419,16 +419,20 @@ def test_full_disk_gives_one_message_and_exit_8(tmp_path: Path, who: str) -> Non
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root")
 def test_full_tmpfs_keeps_what_was_written_readable(tmp_path: Path) -> None:
-    """--out on a 16 MiB tmpfs (full after ~2 s): exit 8 (WRITE_FAILED) naming the file; the rows
-    written before are whole and readable; both processes are gone."""
+    """--out on a 64 MiB tmpfs (a flight writes ~860 B a frame: full after ~78,000 frames, over
+    a second of wall time even at ~600x real time): exit 8 (WRITE_FAILED) naming the file; the
+    rows written before are whole and readable; both processes are gone. (Each record file
+    flushes every 0.5 s; a 16 MiB tmpfs filled within the first 0.5 s at ~600x, at the tlog's
+    and the debug record's first flush, before the truth record's first: seen on a clean
+    clone.)"""
     mnt = tmp_path / "small"
     mnt.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(mnt)],
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64m", "tmpfs", str(mnt)],
                        capture_output=True, text=True)
     if r.returncode != 0:
         pytest.skip(f"cannot mount tmpfs: {r.stderr}")
     try:
-        ap, plant = _pair(mnt, "--link-timeout", "1")
+        ap, plant = _pair(mnt, "--link-timeout", "1", "--duration", "3000")  # 300,000 frames
         try:
             _, perr = plant.communicate(timeout=120)
         finally:
