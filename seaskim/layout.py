@@ -43,13 +43,13 @@ def field_names(decl: type) -> tuple[str, ...]:
     return tuple(names)
 
 
-def record_fields(decl: type) -> list[tuple[str, type[np.generic]]]:
+def record_fields(decl: type, skip: tuple[str, ...] = ()) -> list[tuple[str, type[np.generic]]]:
     """The (name, numpy scalar type) of each field of a NamedTuple or dataclass class, in
-    order: ``float`` -> float64, ``int`` -> int64, ``bool`` -> bool_ (the only annotations
-    accepted); to compose into a larger record."""
+    order (less those in ``skip``): ``float`` -> float64, ``int`` -> int64, ``bool`` -> bool_
+    (the only annotations accepted); to compose into a larger record."""
     hints = typing.get_type_hints(decl)
     out = []
-    for name in field_names(decl):
+    for name in (n for n in field_names(decl) if n not in skip):
         scalar = _SCALARS.get(hints[name])
         if scalar is None:
             raise TypeError(f"{decl.__name__}.{name}: {hints[name]!r} is not float, int or bool")

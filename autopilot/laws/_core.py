@@ -54,6 +54,7 @@ from autopilot.laws._shared import (
 from autopilot.laws.base import SHARED_PARAMS, Command, Debug, Law
 from seaskim import _kernels
 from seaskim._jit import cache_depends_on
+from seaskim.layout import record_fields
 
 LAW_FILES: tuple[str, ...] = tuple(dict.fromkeys(
     typing.cast(str, sys.modules[cls.step.py_func.__module__].__file__)
@@ -119,10 +120,7 @@ STEP = np.dtype([
     ("dt_s", _F8), ("valid", _B)], align=True)  # the control period; the sample is valid
 """A control step's inputs (module doc)."""
 
-_TYPES: dict[object, typing.Any] = {float: _F8, bool: _B, int: _I8}
-_DEBUG_TYPES = typing.get_type_hints(Debug)
-OUT = np.dtype([*((f, _F8) for f in Command._fields),
-                *((f, _TYPES[_DEBUG_TYPES[f]]) for f in Debug._fields if f != "extra"),
+OUT = np.dtype([*record_fields(Command), *record_fields(Debug, skip=("extra",)),
                 ("n_extra", _I8), ("extra", _F8, (N_EXTRA_MAX,))], align=True)
 """The command (Command's fields) and the debug record (Debug's; ``extra`` as its count
 ``n_extra`` and the values ``extra``)."""

@@ -11,13 +11,13 @@ operations in the same order as the slot-array code this replaced (bit-identical
 from __future__ import annotations
 
 import math
-from typing import Any
 
 from numba import njit
 
 from autopilot.laws.layout import StateDecl
 from seaskim import _kernels
 from seaskim._jit import cache_depends_on
+from seaskim.layout import Record
 
 cache_depends_on(__file__, _kernels.__file__)
 
@@ -25,8 +25,8 @@ _NAN = math.nan
 _COS_MIN = 0.1  # lever_cos: |alpha| < 84 deg
 _V_MIN = 1.0  # m/s: guard of TECS's 1 / V
 
-Rec = Any
-"""A numba record (``rec.field`` in compiled code)."""
+Rec = Record
+"""A numba record (``rec.field`` in compiled code; ``seaskim.layout.Record``)."""
 
 RADAR_STATE: StateDecl = (("t_s", _NAN), ("h_m", _NAN), ("hdot_m_s", _NAN), ("has", False))
 """The last valid radar sample (``has``: one was seen since the last reset)."""
