@@ -49,6 +49,8 @@ TABLE: tuple[Param, ...] = (
     _P("HGT_CLR_K", "", 0.0, 5.0, 1.25,
        "Clearance mode: h_d = max(h_cmd, H_MIN + HGT_CLR_K Hs_est), above the mean surface "
        "(chosen on seeds 1000-1007, paper-notes section 29)"),
+    _P("HGT_FOLLOW_K", "", 0.0, 1.0, 1.0,
+       "Follow mode: the fraction of the wave followed (1 the local surface, 0 the mean)"),
     _P("HGT_MEAN_TAU", "s", 1.0, 1000.0, 30.0, "Sea estimator: mean-surface window"),
     _P("HGT_VAR_TAU", "s", 1.0, 1000.0, 120.0, "Sea estimator: variance (Hs) window"),
     *FAILSAFE_PARAMS,  # the radar failsafe (autopilot/laws/_failsafe.py)

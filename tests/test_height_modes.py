@@ -97,6 +97,42 @@ def test_clearance_raises_h_d_with_the_estimated_sea() -> None:
             assert dbg.e_h_m == pytest.approx(8.0 - (20.0 - dbg.eta_mean_m), rel=1e-12)
 
 
+@pytest.mark.parametrize("follow_k", [0.0, 0.4, 1.0])
+def test_follow_fraction_blends_the_radar_height_with_the_mean_surface(follow_k: float
+                                                                       ) -> None:
+    """Given ndoab-lift in follow mode with HGT_FOLLOW_K = k over a 2 m sinusoid seen from
+    h_cal = 20 m (the radar h = 20 - eta, rate 0), when 60 s of samples are fed, then the law
+    sees k h_radar + (1 - k) (h_cal - eta_mean): e_h = h_cmd minus that, to rounding, and
+    the debug record stays mode 0; k = 1 is the plain follow mode (the estimator off)."""
+    ctrl = Controller(ParamSet(for_paper("ndoab-lift") | {"HGT_FOLLOW_K": follow_k}))
+    for k in range(6_001):
+        eta = 2.0 * math.sin(0.8 * k * DT)
+        _, dbg = ctrl.update(_sensors(k * DT, eta), RefPoint(8.0, 0.0, 0.0), DT)
+    assert dbg.height_mode == 0
+    if follow_k == 1.0:
+        assert math.isnan(dbg.eta_mean_m)
+        assert dbg.e_h_m == pytest.approx(8.0 - (20.0 - eta), rel=1e-12)
+    else:
+        seen = follow_k * (20.0 - eta) + (1.0 - follow_k) * (20.0 - dbg.eta_mean_m)
+        assert dbg.e_h_m == pytest.approx(8.0 - seen, rel=1e-12, abs=1e-12)
+        assert abs(dbg.eta_mean_m) < 0.2  # the mean of the sinusoid, not the wave
+
+
+def test_follow_fraction_zero_flies_the_mean_mode() -> None:
+    """Given ndoab-lift on the honest plant (level 5 head seas, seed 3, 200 s), when flown in
+    follow mode with HGT_FOLLOW_K = 0 and in mean mode, then the trajectories are identical
+    (the law's inputs are the same numbers), and at k = 0.5 it is neither."""
+    spec = FlightSpec(controller="ndoab-lift", sea_level=5, preset="realistic",
+                      encounter="head", seed=3, honest=(("heading_deg", 180.0),),
+                      scenario=PaperScenario(duration_s=200.0))
+    zero = fly(spec.with_(params=(("HGT_FOLLOW_K", 0.0),))).series
+    mean = fly(spec.with_(params=(("HGT_MODE", 1.0),))).series
+    half = fly(spec.with_(params=(("HGT_FOLLOW_K", 0.5),))).series
+    assert np.array_equal(zero["h_cal_m"], mean["h_cal_m"])
+    assert np.array_equal(zero["elevator_cmd_rad"], mean["elevator_cmd_rad"])
+    assert not np.array_equal(half["h_cal_m"], mean["h_cal_m"])
+
+
 def test_mode_switched_in_flight_over_the_gcs_link() -> None:
     """Given a vehicle in follow mode, when a ground station sets HGT_MODE = 1 with
     PARAM_SET, then the set is acknowledged, the next control step runs in mean mode (sea

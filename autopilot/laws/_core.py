@@ -89,6 +89,7 @@ SHARED_CONFIG: tuple[tuple[typing.Any, ...], ...] = (
     ("k", _F8, (12,)),  # AirframeParams.kernel_constants (seaskim/_kernels.py gives the order)
     ("h_min_m", _F8), ("clr_k", _F8),  # H_MIN, HGT_CLR_K
     ("mean_tau_s", _F8), ("var_tau_s", _F8),  # HGT_MEAN_TAU, HGT_VAR_TAU
+    ("follow_k", _F8),  # HGT_FOLLOW_K
 )
 """The configuration every law reads (``Controller._configure`` packs it)."""
 
@@ -172,7 +173,8 @@ def control_step(core: np.ndarray) -> None:
                               hdot_m_s, h_cal_m)
     out.radar_healthy = valid
     mode = c.mode
-    if (mode != 0 or armed) and math.isfinite(h_cal_m):
+    follow_k = c.follow_k
+    if (mode != 0 or armed or follow_k != 1.0) and math.isfinite(h_cal_m):
         sea = s.sea
         if valid:
             radar_store(s.radar, t_s, h_m, hdot_m_s)
@@ -196,6 +198,10 @@ def control_step(core: np.ndarray) -> None:
                 h_d_m, hdot_d_m_s, hddot_d_m_s2 = failsafe_reference(
                     s.fs, c.fs.climb_hgt, c.fs.climb_rate, t_s, h_d_m, hdot_d_m_s,
                     hddot_d_m_s2)
+        elif follow_k != 1.0:  # follow mode, a fraction of the wave: a blend with mean's
+            x.h_m = follow_k * held_h + (1.0 - follow_k) * (h_cal_m - eta_mean)
+            x.hdot_m_s = follow_k * held_hdot + (1.0 - follow_k) * (
+                inp.v_m_s * math.sin(inp.gamma_rad) - sea.rate_m_s)
         else:  # follow mode, the failsafe armed: the estimator runs beside it
             x.h_m, x.hdot_m_s = held_h, held_hdot
         x.h_d_m, x.hdot_d_m_s, x.hddot_d_m_s2 = h_d_m, hdot_d_m_s, hddot_d_m_s2

@@ -208,17 +208,23 @@ def flight_key(spec: FlightSpec, scenario: str) -> str:
     """Readable, unique key: FlightSpec.key(), the scenario name and a digest of the spec.
 
     The digest (of the frozen spec's repr: every field, floats exactly) makes a changed
-    duration or speed a different flight even under the same scenario name.
+    duration or speed a different flight even under the same scenario name. On a plant
+    that is not ideal it also covers the parameters as resolved (``FlightSpec.param_set``:
+    the gains tuned for the honest plant, gcs_tools/flight/honest_gains.py), so retuned gains
+    are new flights, never a stored result of the old ones.
     """
     if spec.faults:  # a flight with faults (issue 24): no key of before to keep
         text = repr(spec) + repr(spec.honest_plant())
+        if not spec.honest_plant().ideal:
+            text += repr(sorted(dict(spec.param_set()).items()))
     elif spec.honest_plant().ideal:  # the plant before issue 21: the key it had then
         tail = ", honest=(), ideal_plant=False)"
         text = _repr_without_faults(replace(spec, honest=(), ideal_plant=False))
         assert text.endswith(tail)
         text = text[:-len(tail)] + ")"
-    else:  # the honest plant as resolved (a realistic flight of before is another flight)
-        text = _repr_without_faults(spec) + repr(spec.honest_plant())
+    else:  # the honest plant and the parameters as resolved
+        text = (_repr_without_faults(spec) + repr(spec.honest_plant())
+                + repr(sorted(dict(spec.param_set()).items())))
     digest = hashlib.sha1(text.encode()).hexdigest()[:10]
     return f"{spec.key()}-{scenario}-{digest}"
 
