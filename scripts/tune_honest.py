@@ -3,12 +3,14 @@ evolution (or Nelder-Mead) in log-gain space, a factor of 8 either side of the d
 tuning seeds disjoint from the study's.
 
     .venv/bin/python scripts/tune_honest.py --law ndoab-lift \
-        [--gains LIFT_K1 LIFT_K3 ATT_A2 ATT_A4 ATT_FILT_W] [--evals 120] [--jobs 2] \
+        [--gains LIFT_K1 LIFT_K3 ATT_A2 ATT_A4 ATT_FILT_W HGT_FOLLOW_K] [--evals 120] \
+        [--jobs 2] \
         [--json docs/results/tuning/ndoab-lift.json]
 
 The cost of a gain vector is the mean over the tuning flights (the realistic preset with
-everything on: levels 5 and 7, headings 180 / 90 / 0 and 135 / 90 / 0, seeds 1000 and 1001,
-300 s each: the descent and 180 s of hold) of
+everything on: level 5 at headings 180 / 135 / 90 / 45 / 0, level 6 at 180 / 90 / 0, level 7
+at 135 / 90 / 0 (180 has no headway), seeds 1000 and 1001, 300 s each: the descent and 180 s
+of hold) of
 
 - rmse_m / level_flight_rmse_m for a completed flight (below 1: better than flying level);
 - 10 + 10 x (the fraction of the flight not flown) for an impact, a stall or a divergence;
@@ -38,12 +40,13 @@ from autopilot.params import BY_NAME
 from autopilot.reference import PaperScenario
 from gcs_tools.flight import FlightSpec, fly
 
-CELLS: tuple[tuple[int, float], ...] = ((5, 180.0), (5, 90.0), (5, 0.0), (7, 135.0),
-                                        (7, 90.0), (7, 0.0))
+CELLS: tuple[tuple[int, float], ...] = (
+    (5, 180.0), (5, 135.0), (5, 90.0), (5, 45.0), (5, 0.0), (6, 180.0), (6, 90.0), (6, 0.0),
+    (7, 135.0), (7, 90.0), (7, 0.0))
 TUNING_SEEDS = (1000, 1001)
 DURATION_S = 300.0
 SPAN = 8.0
-DEFAULT_GAINS = ("LIFT_K1", "LIFT_K3", "ATT_A2", "ATT_A4", "ATT_FILT_W")
+DEFAULT_GAINS = ("LIFT_K1", "LIFT_K3", "ATT_A2", "ATT_A4", "ATT_FILT_W", "HGT_FOLLOW_K")
 
 
 def flight_cost(law: str, gains: dict[str, float], level: int, heading_deg: float,

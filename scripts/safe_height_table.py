@@ -1,0 +1,109 @@
+"""The lowest-safe-height table of docs/honest-seas.md (issue 22 item 3): ``gcs safe-height``'s
+search (gcs_tools.experiments.safe_height) for every law, sea level, heading and mode asked
+for, on the realistic preset with everything on; 59 flights a height (seeds 0-58), a 1 m
+margin, a 0.5 m grid from 1 to 40 m, 300 s flights (180 s of hold).
+
+    .venv/bin/python scripts/safe_height_table.py [--laws ndoab-lift] [--levels 4 5 6 7]
+        [--headings 180 135 90 45 0] [--modes mean clearance] [--jobs 2]
+        [--out docs/honest-seas/safe]
+
+Each entry is written to OUT/LAW-LLEVEL-hHEADING-MODE.json as soon as it is found (an entry
+already there is read, not flown again: a rerun continues), then the table is printed.
+Headings where the airframe cannot make headway are listed as refused.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+from autopilot.params import HEIGHT_MODES
+from autopilot.reference import PaperScenario
+from gcs_tools.experiments.safe_height import HeightTrial, lowest_safe_height
+from gcs_tools.flight import FlightSpec
+
+FLIGHTS = 59
+MARGIN_M = 1.0
+DURATION_S = 300.0
+
+
+def entry(law: str, level: int, heading: float, mode: str, pool: ProcessPoolExecutor,
+          jobs: int) -> dict[str, Any]:
+    """One search, as the JSON ``gcs safe-height --json`` writes (plus the cell's keys)."""
+    spec = FlightSpec(controller=law, preset="realistic", sea_level=level, encounter="head",
+                      honest=(("heading_deg", heading),),
+                      params=(("HGT_MODE", float(HEIGHT_MODES.index(mode))),),
+                      scenario=PaperScenario(duration_s=DURATION_S))
+    cell = {"law": law, "level": level, "heading_deg": heading, "height_mode": mode,
+            "flights": FLIGHTS, "margin_m": MARGIN_M, "duration_s": DURATION_S}
+    try:
+        spec.plant_config()
+    except ValueError as exc:
+        return cell | {"refused": str(exc), "lowest_m": None, "trials": []}
+    t0 = time.monotonic()
+    result = lowest_safe_height(spec, list(range(FLIGHTS)), 1.0, 40.0, 0.5, MARGIN_M, pool,
+                                jobs)
+    return cell | {"key": spec.key(), "lowest_m": result.lowest_m,
+                   "wall_s": time.monotonic() - t0,
+                   "trials": [t.__dict__ for t in result.trials]}
+
+
+def setter(e: dict[str, Any]) -> str:
+    """The trial one grid step below the lowest safe height (the flight that sets it)."""
+    if e.get("refused"):
+        return "refused: no headway"
+    lowest = e["lowest_m"]
+    if lowest is None:
+        return "none up to 40 m"
+    below = [HeightTrial(**t) for t in e["trials"] if not t["passed"]
+             and t["height_m"] < lowest]
+    if not below:
+        return "the grid's lowest height"
+    t = max(below, key=lambda t: t.height_m)
+    what = (f"came to {t.worst_clearance_m:.2f} m" if t.worst_outcome == "completed"
+            else t.worst_outcome)
+    return f"{t.height_m:g} m: seed {t.worst_seed} {what}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--laws", nargs="+", default=["ndoab-lift"])
+    ap.add_argument("--levels", type=int, nargs="+", default=[4, 5, 6, 7])
+    ap.add_argument("--headings", type=float, nargs="+", default=[180.0, 135.0, 90.0, 45.0,
+                                                                   0.0])
+    ap.add_argument("--modes", nargs="+", default=["mean", "clearance"],
+                    choices=HEIGHT_MODES)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=Path("docs/honest-seas/safe"))
+    a = ap.parse_args(argv)
+    a.out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    cells = list(itertools.product(a.laws, a.levels, a.headings, a.modes))
+    with ProcessPoolExecutor(a.jobs) as pool:
+        for i, (law, level, heading, mode) in enumerate(cells, 1):
+            path = a.out / f"{law}-L{level}-h{heading:.0f}-{mode}.json"
+            if path.exists():
+                e = json.loads(path.read_text())
+            else:
+                e = entry(law, level, heading, mode, pool, a.jobs)
+                path.write_text(json.dumps(e, indent=1, default=str))
+            rows.append(e)
+            print(f"[{i}/{len(cells)}] {law} L{level} heading {heading:.0f} {mode}: "
+                  f"{e['lowest_m']} m ({setter(e)})", file=sys.stderr, flush=True)
+    print("| law | mode | level | heading | lowest safe hold height m | one step lower |")
+    print("|---|---|---|---|---|---|")
+    for e in rows:
+        low = "-" if e["lowest_m"] is None else f"{e['lowest_m']:g}"
+        print(f"| {e['law']} | {e['height_mode']} | {e['level']} | {e['heading_deg']:.0f} | "
+              f"{low} | {setter(e)} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
