@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"gcs fly: error: {e}", file=sys.stderr)
         return ExitCode.USAGE
     result = fly(spec)
-    m = result.metrics()
+    m = result.summary()  # the metrics and what --json adds
     print(f"flight {spec.key()}: {m['outcome']} after {m['sim_time_s']:.1f} s "
           f"({result.wall_time_s:.2f} s wall, {m['sim_time_s'] / result.wall_time_s:.0f}x "
           "real time)")
@@ -69,9 +69,5 @@ def run(args: argparse.Namespace) -> int:
               + (f" (random onset {f['at_s']:.2f} s)" if f["random_onset"] else ""))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        v_hold = result.series["v_m_s"][result.series["t_s"] >= spec.scenario.descent_end_s]
-        v_range = ({"v_min_m_s": float(v_hold.min()), "v_max_m_s": float(v_hold.max())}
-                   if len(v_hold) else {})
-        args.json.write_text(json.dumps(m | v_range | {"key": spec.key(),
-                                                      "faults": result.faults}, indent=2))
+        args.json.write_text(json.dumps(m, indent=2))
     return ExitCode.OK if m["outcome"] == Outcome.COMPLETED else ExitCode.FAILED

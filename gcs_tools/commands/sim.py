@@ -76,9 +76,8 @@ def _refuse_bad_args(
     processes stopped, the records and ``flight.rrd`` closed and complete, exit 130."""
 
     def checked(args: argparse.Namespace) -> int:
-        args.param = [*args.param, *(f"{k}={v:g}" for k, v in height_mode_params(args).items())]
         try:
-            args.checked_params = checked_params(args)  # run() flies with these
+            check_settings(args)
         except ValueError as e:  # ParamError included
             print(f"gcs sim: error: {e}", file=sys.stderr)
             return ExitCode.USAGE
@@ -89,4 +88,18 @@ def _refuse_bad_args(
             return ExitCode.WRITE_FAILED
         return command(args)
     return checked
+
+
+def check_settings(args: argparse.Namespace) -> None:
+    """Add ``--height-mode``'s parameter to ``args.param`` and set ``args.checked_params``
+    (what :func:`gcs_tools.sitl.run` flies with), checked by the processes' own validators;
+    ValueError (a ParamError included) names what is refused."""
+    args.param = [*args.param, *(f"{k}={v:g}" for k, v in height_mode_params(args).items())]
+    args.checked_params = checked_params(args)
+
+
+def flight(args: argparse.Namespace) -> int:
+    """The flight ``gcs sim`` flies once its settings are checked (:func:`check_settings`) and
+    ``--out`` is prepared: :func:`gcs_tools.sitl.run` with ``--rerun``'s logging around it."""
+    return with_rerun(run)(args)
 

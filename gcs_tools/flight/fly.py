@@ -46,6 +46,14 @@ class FlightResult:
             "wall_time_s": self.wall_time_s, "steps": self.steps} | failsafe_summary(
             failsafe_changes(self.series["t_s"], self.series["failsafe"]))
 
+    def summary(self) -> dict[str, Any]:
+        """What ``gcs fly --json`` writes: :meth:`metrics`, the airspeed's range in the hold
+        (``v_min_m_s``, ``v_max_m_s``), the flight's ``key`` and its ``faults``."""
+        v_hold = self.series["v_m_s"][self.series["t_s"] >= self.spec.scenario.descent_end_s]
+        v_range = ({"v_min_m_s": float(v_hold.min()), "v_max_m_s": float(v_hold.max())}
+                   if len(v_hold) else {})
+        return self.metrics() | v_range | {"key": self.spec.key(), "faults": self.faults}
+
 
 def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
     """Fly ``spec`` in-process (the whole flight in compiled code, ``loop.fly_frames``);
