@@ -37,6 +37,9 @@ from sitl_plant.waves import ENCOUNTERS, Encounter, SeaState, WaveField, synthes
 from sitl_plant.wind import charnock_profile
 
 _FIXED_CHUNK = 1024  # frames of fixed-point wave evaluated per vectorised batch
+FIXED_CHUNK_FRAMES = _FIXED_CHUNK
+"""The fixed-point wave table's chunk (frames): a compiled runner that steps a plant past
+its table calls ``Plant.ensure_frames`` before a frame crosses into the next chunk."""
 
 
 @dataclass(frozen=True)

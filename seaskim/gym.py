@@ -1,0 +1,14 @@
+"""``seaskim.gym``: Gymnasium environments on the compiled plant and sensors every flight uses,
+and the autopilot's laws as policies; re-exported from :mod:`gcs_tools.api.gym` (docs/api.md).
+Needs the ``gym`` extra (``pip install 'seaskim[gym]'``: gymnasium). Nothing in seaskim
+imports this module (see :mod:`seaskim.api`)."""
+
+from gcs_tools.api.gym import (
+    ACTION_FIELDS,
+    OBS_FIELDS,
+    AutopilotPolicy,
+    SeaSkimEnv,
+    SeaSkimVectorEnv,
+)
+
+__all__ = ["ACTION_FIELDS", "OBS_FIELDS", "AutopilotPolicy", "SeaSkimEnv", "SeaSkimVectorEnv"]
