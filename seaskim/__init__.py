@@ -5,7 +5,13 @@ helpers (CLI parsing, link faults, per-frame records, .tlog writing). Imports ne
 
 It is also where users start from Python (docs/api.md): ``seaskim.fly``, ``seaskim.sim``,
 ``seaskim.campaign``, ``seaskim.load`` (:mod:`seaskim.api`) and ``seaskim.gym``, loaded only
-when first used: ``import seaskim`` itself imports nothing more."""
+when first used: ``import seaskim`` itself imports nothing more.
+
+>>> import seaskim
+>>> r = seaskim.fly(controller="ndoab-lift", preset="realistic", sea_state=5, duration=10.0)
+>>> r.outcome, r.records.shape[0], "h_m" in r.records
+('completed', 1001, True)
+"""
 
 from __future__ import annotations
 
