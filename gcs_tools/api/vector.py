@@ -127,6 +127,11 @@ class SeaSkimVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float32], NDArr
                 info)
 
     @property
+    def seeds(self) -> NDArray[np.int64]:
+        """The seed each sub-environment's current episode flies."""
+        return self._seeds.copy()
+
+    @property
     def frames(self) -> NDArray[np.int64]:
         """Each sub-environment's current frame."""
         return self._ks.copy()
