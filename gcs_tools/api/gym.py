@@ -93,6 +93,7 @@ class SeaSkimEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
         self._episode: Episode | None = None
         self._obs = np.zeros(len(OBS_FIELDS))
         self._seeded = False
+        self._ended = False
 
     @property
     def episode(self) -> Episode:
@@ -114,6 +115,7 @@ class SeaSkimEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
             plant_seed = int(self.np_random.integers(2**31 - 1))
         self._seeded = True
         self._episode = ep = Episode(self.flight.with_(seed=plant_seed))
+        self._ended = False
         self._obs = np.zeros(len(OBS_FIELDS))
         observe(ep.plant.core, 0, ep.frame_us, ep.ref_table, ep.ref_h0_m, self._obs)
         return self._obs.copy(), {"seed": plant_seed, "frame": 0}
@@ -121,6 +123,8 @@ class SeaSkimEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
     def step(self, action: NDArray[np.float32]
              ) -> tuple[NDArray[np.float64], SupportsFloat, bool, bool, dict[str, Any]]:
         ep = self.episode
+        if self._ended:
+            raise RuntimeError("the episode has ended (terminated or truncated): call reset()")
         a = np.asarray(action, dtype=np.float32).reshape(2)
         ep.plant.ensure_frames(ep.k + 2, from_frame=ep.k)  # the fixed point's wave table
         status, h_m, reward = act(ep.plant.core, ep.k, ep.n_frames, float(a[0]), float(a[1]),
@@ -128,6 +132,7 @@ class SeaSkimEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
         terminated = status != 0
         truncated = not terminated and ep.k >= ep.n_frames
         frame = ep.k
+        self._ended = terminated or truncated
         if terminated:
             reward -= self.terminal_penalty
         elif not truncated:

@@ -99,13 +99,12 @@ class SeaSkimVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float32], NDArr
         if not self._episodes:
             raise RuntimeError("call reset() before step()")
         a = np.ascontiguousarray(actions, dtype=np.float32).reshape(self.num_envs, 2)
-        resetting = np.flatnonzero(self._needs_reset)
-        for i in resetting:  # next-step autoreset: a new plant, its first observation
+        active = ~self._needs_reset  # next-step autoreset: a new plant, its first observation
+        for i in np.flatnonzero(self._needs_reset):
             ep = Episode(self.flight.with_(seed=self._np_random_draw()))
             self._episodes[i] = ep
             self._cores[i] = ep.plant.core
             self._start(int(i), ep, int(ep.spec.seed))
-        active = ~np.isin(np.arange(self.num_envs), resetting)
         # the fixed point's wave table: the next chunk before a frame crosses into it
         for i in np.flatnonzero((self._ks + 1) % FIXED_CHUNK_FRAMES == 0):
             self._episodes[i].plant.ensure_frames(int(self._ks[i]) + 2, int(self._ks[i]))
