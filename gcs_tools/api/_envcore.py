@@ -96,18 +96,20 @@ def step_all(cores: List[PlantCore], ks: NDArray[np.int64], active: NDArray[np.b
              actions: NDArray[np.float32], throttle_trim: NDArray[np.float64],
              effort_weight: float, terminal_penalty: float, obs: NDArray[np.float64],
              rewards: NDArray[np.float64], status: NDArray[np.int64],
-             truncated: NDArray[np.bool_]) -> None:
+             truncated: NDArray[np.bool_], e_h_m: NDArray[np.float64]) -> None:
     """One step of every ``active`` plant (:func:`act`, then :func:`observe` of the next
-    frame): ``ks`` advanced, ``obs`` / ``rewards`` / ``status`` / ``truncated`` written (a
-    stopped plant's reward includes ``-terminal_penalty``; truncated after frame n_frames).
-    """
+    frame): ``ks`` advanced, ``obs`` / ``rewards`` / ``status`` / ``truncated`` / ``e_h_m``
+    (the true height error h - h_d of the frame acted on, m) written (a stopped plant's
+    reward includes ``-terminal_penalty``; truncated after frame n_frames)."""
     for i in range(len(cores)):
         if not active[i]:
             continue
         core = cores[i]
         k = ks[i]
-        s, _, r = act(core, k, n_frames, np.float64(actions[i, 0]), np.float64(actions[i, 1]),
-                   obs[i, 9], throttle_trim[i], effort_weight)
+        h_d = obs[i, 9]
+        s, h, r = act(core, k, n_frames, np.float64(actions[i, 0]), np.float64(actions[i, 1]),
+                      h_d, throttle_trim[i], effort_weight)
+        e_h_m[i] = h - h_d
         status[i] = s
         truncated[i] = s == 0 and k >= n_frames
         rewards[i] = r - terminal_penalty if s != 0 else r

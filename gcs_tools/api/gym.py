@@ -19,7 +19,9 @@ T / 800 N in [0, 1] and elevator delta_e / 30 deg in [-1, 1] (the plant clips th
 engine's limit). Reward per frame: ``-(h - h_d)^2 - effort_weight ((throttle - trim)^2 +
 elevator^2)``, h the true height above the local surface; ``-terminal_penalty`` more on the
 frame the flight ends (impact, divergence, stall: ``terminated``). An episode is the
-scenario's frames 0..duration x 100 Hz (``truncated`` after the last).
+scenario's frames 0..duration x 100 Hz (``truncated`` after the last). ``info``: the
+``frame`` acted on, the ``outcome`` so far, the true height ``h_m`` and its error ``e_h_m``
+(h - h_d, m) in that frame.
 
 >>> from seaskim.gym import SeaSkimEnv, AutopilotPolicy
 >>> env = SeaSkimEnv(preset="realistic", sea_state=5, duration=5.0)
@@ -132,13 +134,15 @@ class SeaSkimEnv(gym.Env[NDArray[np.float64], NDArray[np.float32]]):
         terminated = status != 0
         truncated = not terminated and ep.k >= ep.n_frames
         frame = ep.k
+        e_h_m = h_m - float(self._obs[OBS_H_D])
         self._ended = terminated or truncated
         if terminated:
             reward -= self.terminal_penalty
         elif not truncated:
             ep.k += 1
             observe(ep.plant.core, ep.k, ep.frame_us, ep.ref_table, ep.ref_h0_m, self._obs)
-        info = {"frame": frame, "outcome": STATUS_OUTCOMES[status], "h_m": h_m}
+        info = {"frame": frame, "outcome": STATUS_OUTCOMES[status], "h_m": h_m,
+                "e_h_m": e_h_m}
         return self._obs.copy(), float(reward), terminated, truncated, info
 
 

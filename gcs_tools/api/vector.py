@@ -6,7 +6,8 @@ Sub-environment i of ``reset(seed=s)`` flies seed s + i (a list of seeds: one ea
 sub-environment whose episode ended (terminated or truncated) is reset at the next
 :meth:`~SeaSkimVectorEnv.step`, which ignores its action and returns its first observation
 with reward 0 (Gymnasium's next-step autoreset); its new seed is drawn from the vector
-environment's generator.
+environment's generator. ``info["e_h_m"]``: each plant's true height error h - h_d (m) in the
+frame it acted on (NaN for a plant that was reset in this step).
 """
 
 from __future__ import annotations
@@ -56,6 +57,7 @@ class SeaSkimVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float32], NDArr
         self._rewards = np.zeros(n)
         self._status = np.zeros(n, np.int64)
         self._truncated = np.zeros(n, np.bool_)
+        self._e_h = np.zeros(n)
         self._terminated = np.zeros(n, np.bool_)
         self._trims = np.zeros(n)
         self._needs_reset = np.zeros(n, np.bool_)
@@ -112,12 +114,13 @@ class SeaSkimVectorEnv(VectorEnv[NDArray[np.float64], NDArray[np.float32], NDArr
         self._rewards[:] = 0.0
         self._status[:] = 0
         self._truncated[:] = False
+        self._e_h[:] = np.nan
         step_all(self._cores, self._ks, active, ep0.n_frames, ep0.frame_us, ep0.ref_table,
                  ep0.ref_h0_m, a, self._trims, self.effort_weight, self.terminal_penalty,
-                 self._obs, self._rewards, self._status, self._truncated)
+                 self._obs, self._rewards, self._status, self._truncated, self._e_h)
         terminated = self._status != 0
         self._needs_reset = terminated | self._truncated
-        info: dict[str, Any] = {}
+        info: dict[str, Any] = {"e_h_m": self._e_h.copy(), "_e_h_m": active.copy()}
         if self._needs_reset.any():
             info["outcome"] = np.array([STATUS_OUTCOMES[s] if d else "" for s, d in
                                         zip(self._status, self._needs_reset, strict=True)])
