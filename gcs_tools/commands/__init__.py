@@ -1,6 +1,7 @@
 """The ``gcs`` sub-commands: their argparse parsers, the glue that calls the packages doing
 the work, and the exit codes (:class:`seaskim.outcomes.ExitCode`). Nothing imports this
-package but ``gcs_tools.__main__``.
+package but ``gcs_tools.__main__`` and :mod:`gcs_tools.api`, which builds the ``fly``, ``sim``
+and ``campaign`` parsers so that the Python API's keywords are these flags.
 
 Each module registers its own sub-command: ``register(subparsers) -> None``, and sets
 ``func`` (args -> exit code) on its parser.
