@@ -201,3 +201,20 @@ def test_docstring_example() -> None:
 
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
     assert result.failed == 0 and result.attempted >= 5
+
+
+def test_single_env_episode_end() -> None:
+    """A 3-frame episode: truncated after frame 2 (the flight's last), then step raises
+    until reset; info carries the frame, the truth's height and its error."""
+    env = SeaSkimEnv(preset="paper", sea_state=7, duration=0.02)
+    obs, info = env.reset(seed=4)
+    assert info == {"seed": 4, "frame": 0}
+    a = np.array([0.016, -0.2], np.float32)
+    flags = [env.step(a)[2:] for _ in range(3)]
+    assert [(t, u, i["frame"]) for t, u, i in flags] == [
+        (False, False, 0), (False, False, 1), (False, True, 2)]
+    assert all(i["e_h_m"] == pytest.approx(i["h_m"] - 50.0, abs=1e-9) for *_, i in flags)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(a)
+    env.reset()
+    env.step(a)
