@@ -182,6 +182,7 @@ def test_a_flight_that_ends_terminates_with_the_penalty() -> None:
     (SeaSkimEnv, {"sea_state": 0}, ValueError, "sea_state"),
     (SeaSkimEnv, {"turbulance": "dryden"}, TypeError, "turbulance"),
     (SeaSkimEnv, {"effort_weight": -1.0}, ValueError, "effort_weight"),
+    (SeaSkimEnv, {"json": "out.json"}, TypeError, "json"),
     (SeaSkimVectorEnv, {"num_envs": 0}, ValueError, "num_envs"),
     (SeaSkimVectorEnv, {"num_envs": 2, "preset": "calm"}, ValueError, "preset"),
 ])

@@ -21,9 +21,12 @@ ACTION_SPACE = gym.spaces.Box(np.array([0.0, -1.0], np.float32), np.array([1.0, 
 
 
 def flight_spec(caller: str, flags: dict[str, Any]) -> FlightSpec:
-    """The flight ``gcs fly`` would fly with these flags (its parser and its checks)."""
+    """The flight ``gcs fly`` would fly with these flags (its parser and its checks; TypeError
+    or ValueError naming a keyword it refuses)."""
     from gcs_tools.commands.fly import spec_from_args
 
+    if "json" in flags:  # gcs fly's, for a summary file: an environment writes none
+        raise TypeError(f"{caller}() got an unexpected keyword argument 'json'")
     args = keywords.parse("fly", caller, flags)
     try:
         spec = spec_from_args(args)
