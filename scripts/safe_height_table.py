@@ -1,7 +1,7 @@
 """The lowest-safe-height table of docs/honest-seas.md (issue 22 item 3): ``gcs safe-height``'s
 search (gcs_tools.experiments.safe_height) for every law, sea level, heading and mode asked
 for, on the realistic preset with everything on; 59 flights a height (seeds 0-58), a 1 m
-margin, a 0.5 m grid from 1 to 40 m, 300 s flights (180 s of hold).
+margin, a 0.5 m grid from 1 to 20 m, 300 s flights (180 s of hold).
 
     .venv/bin/python scripts/safe_height_table.py [--laws ndoab-lift] [--levels 4 5 6 7]
         [--headings 180 135 90 45 0] [--modes mean clearance] [--jobs 2]
@@ -31,6 +31,7 @@ from gcs_tools.flight import FlightSpec
 FLIGHTS = 59
 MARGIN_M = 1.0
 DURATION_S = 300.0
+TOP_M = 20.0
 
 
 def entry(law: str, level: int, heading: float, mode: str, pool: ProcessPoolExecutor,
@@ -47,7 +48,7 @@ def entry(law: str, level: int, heading: float, mode: str, pool: ProcessPoolExec
     except ValueError as exc:
         return cell | {"refused": str(exc), "lowest_m": None, "trials": []}
     t0 = time.monotonic()
-    result = lowest_safe_height(spec, list(range(FLIGHTS)), 1.0, 40.0, 0.5, MARGIN_M, pool,
+    result = lowest_safe_height(spec, list(range(FLIGHTS)), 1.0, TOP_M, 0.5, MARGIN_M, pool,
                                 jobs)
     return cell | {"key": spec.key(), "lowest_m": result.lowest_m,
                    "wall_s": time.monotonic() - t0,
@@ -60,7 +61,7 @@ def setter(e: dict[str, Any]) -> str:
         return "refused: no headway"
     lowest = e["lowest_m"]
     if lowest is None:
-        return "none up to 40 m"
+        return f"none up to {TOP_M:g} m"
     below = [HeightTrial(**t) for t in e["trials"] if not t["passed"]
              and t["height_m"] < lowest]
     if not below:

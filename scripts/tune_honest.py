@@ -16,6 +16,10 @@ of hold) of
 - 10 + 10 x (the fraction of the flight not flown) for an impact, a stall or a divergence;
 - plus 0.5 x the fraction of time the elevator command sits at its limit.
 
+The K best gain sets of the search (``--validate K``, 5) are flown again on validation seeds
+2000-2005 over the same cells, and the best there is the one chosen (``chosen`` in the JSON;
+``--validate-only`` does this for a search already in ``--json``).
+
 The study's seeds are 0-31 (docs/honest-seas.md): the tuning seeds start at 1000. The start
 is the law's current defaults; every evaluation, the best gains and the cost of the defaults
 go into the JSON (the tuning run, repeatable: the flights are seeded and Nelder-Mead is
@@ -44,6 +48,10 @@ CELLS: tuple[tuple[int, float], ...] = (
     (5, 180.0), (5, 135.0), (5, 90.0), (5, 45.0), (5, 0.0), (6, 180.0), (6, 90.0), (6, 0.0),
     (7, 135.0), (7, 90.0), (7, 0.0))
 TUNING_SEEDS = (1000, 1001)
+VALIDATION_SEEDS = (2000, 2001, 2002, 2003, 2004, 2005)
+"""The top candidates of a search are flown again on these (neither the study's nor the
+tuning's) and the best of them on these is chosen: with 2 seeds a cell, one lucky escape from
+a gust that stalls most flights can make a gain set look best (``--validate``)."""
 DURATION_S = 300.0
 SPAN = 8.0
 DEFAULT_GAINS = ("LIFT_K1", "LIFT_K3", "ATT_A2", "ATT_A4", "ATT_FILT_W", "HGT_FOLLOW_K")
@@ -75,6 +83,35 @@ def _one(args: tuple[str, dict[str, float], int, float, int]) -> dict[str, Any]:
     return flight_cost(*args)
 
 
+def validate(law: str, history: list[dict[str, Any]], top: int, jobs: int
+             ) -> list[dict[str, Any]]:
+    """The ``top`` distinct gain sets of ``history`` by tuning cost, each flown on
+    :data:`VALIDATION_SEEDS` over :data:`CELLS`: [{gains, cost, validation_cost}], the best
+    validation cost first."""
+    seen: set[tuple[float, ...]] = set()
+    cands = []
+    for h in sorted(history, key=lambda h: h["cost"]):
+        key = tuple(round(v, 12) for v in h["gains"].values())
+        if key not in seen:
+            seen.add(key)
+            cands.append(h)
+        if len(cands) == top:
+            break
+    out = []
+    with ProcessPoolExecutor(jobs) as pool:
+        for h in cands:
+            flights = list(pool.map(_one, [(law, h["gains"], lvl, mu, s) for lvl, mu in CELLS
+                                           for s in VALIDATION_SEEDS]))
+            vc = float(np.mean([f["cost"] for f in flights]))
+            done = sum(f["outcome"] == "completed" for f in flights)
+            print(f"validation: cost {vc:.3f} ({done}/{len(flights)} completed; tuning cost "
+                  f"{h['cost']:.3f}) " + " ".join(f"{g}={v:.4g}" for g, v in h["gains"].items()),
+                  flush=True)
+            out.append({"gains": h["gains"], "cost": h["cost"], "validation_cost": vc,
+                        "validation_completed": done, "validation_flights": len(flights)})
+    return sorted(out, key=lambda c: c["validation_cost"])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--law", default="ndoab-lift")
@@ -87,7 +124,22 @@ def main() -> None:
                          "(global: the cost has cliffs where flights stop being flyable); "
                          "nelder-mead: local, from the defaults (default: de)")
     ap.add_argument("--seed", type=int, default=0, help="differential evolution's seed")
+    ap.add_argument("--validate", type=int, default=5, metavar="K",
+                    help="fly the K best gain sets again on the validation seeds and choose "
+                         "the best there (0: the search's best; default 5)")
+    ap.add_argument("--validate-only", action="store_true",
+                    help="only the validation, of the search already in --json")
     args = ap.parse_args()
+    if args.validate_only:
+        if args.json is None or not args.json.exists():
+            sys.exit("tune_honest: --validate-only needs the --json of a search")
+        done = json.loads(args.json.read_text())
+        done["validation"] = validate(done["law"], done["history"], max(1, args.validate),
+                                      args.jobs)
+        done["chosen"] = done["validation"][0]
+        args.json.write_text(json.dumps(done, indent=1, default=str))
+        print("chosen: " + " ".join(f"{g}={v:.4g}" for g, v in done["chosen"]["gains"].items()))
+        return
     for g in args.gains:
         if g not in BY_NAME:
             sys.exit(f"tune_honest: unknown parameter {g}")
@@ -138,6 +190,10 @@ def main() -> None:
         print(f"  L{f['level']} mu={f['heading_deg']:5.0f} s{f['seed']} {f['outcome']:9s} "
               f"rmse {f['rmse_m']:.3f} m, level flight {f['level_flight_rmse_m']:.3f} m, "
               f"elevator at its limit {100 * f['elevator_at_limit']:.0f} %")
+    if args.validate > 0:
+        out["validation"] = validate(args.law, history, args.validate, args.jobs)
+        out["chosen"] = out["validation"][0]
+        print("chosen: " + " ".join(f"{g}={v:.4g}" for g, v in out["chosen"]["gains"].items()))
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(out, indent=1, default=str))

@@ -15,7 +15,7 @@ from typing import Any
 
 import tomli_w
 
-from autopilot.params import CONTROLLERS, HEIGHT_MODES
+from autopilot.params import BY_NAME, CONTROLLERS, HEIGHT_MODES
 from autopilot.reference import PaperScenario
 from gcs_tools.flight import FlightSpec
 from sitl_plant.faults import parse_faults
@@ -209,14 +209,15 @@ def flight_key(spec: FlightSpec, scenario: str) -> str:
 
     The digest (of the frozen spec's repr: every field, floats exactly) makes a changed
     duration or speed a different flight even under the same scenario name. On a plant
-    that is not ideal it also covers the parameters as resolved (``FlightSpec.param_set``:
-    the gains tuned for the honest plant, gcs_tools/flight/honest_gains.py), so retuned gains
-    are new flights, never a stored result of the old ones.
+    that is not ideal it also covers the parameters as resolved that differ from their
+    defaults (``FlightSpec.param_set``: the gains tuned for the honest plant,
+    gcs_tools/flight/honest_gains.py), so retuned gains are new flights, never a stored result
+    of the old ones, while a parameter added at its default changes no key.
     """
     if spec.faults:  # a flight with faults (issue 24): no key of before to keep
         text = repr(spec) + repr(spec.honest_plant())
         if not spec.honest_plant().ideal:
-            text += repr(sorted(dict(spec.param_set()).items()))
+            text += _resolved(spec)
     elif spec.honest_plant().ideal:  # the plant before issue 21: the key it had then
         tail = ", honest=(), ideal_plant=False)"
         text = _repr_without_faults(replace(spec, honest=(), ideal_plant=False))
@@ -224,9 +225,15 @@ def flight_key(spec: FlightSpec, scenario: str) -> str:
         text = text[:-len(tail)] + ")"
     else:  # the honest plant and the parameters as resolved
         text = (_repr_without_faults(spec) + repr(spec.honest_plant())
-                + repr(sorted(dict(spec.param_set()).items())))
+                + _resolved(spec))
     digest = hashlib.sha1(text.encode()).hexdigest()[:10]
     return f"{spec.key()}-{scenario}-{digest}"
+
+
+def _resolved(spec: FlightSpec) -> str:
+    """The flight's parameters that differ from their defaults, sorted, as text."""
+    return repr(sorted((name, float(v)) for name, v in dict(spec.param_set()).items()
+                       if float(v) != BY_NAME[name].default))
 
 
 def _repr_without_faults(spec: FlightSpec) -> str:

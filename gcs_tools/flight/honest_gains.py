@@ -17,10 +17,10 @@ from sitl_plant.honest import HonestPlant, controller_params
 HONEST_GAINS: dict[str, dict[str, float]] = {
     # ATT_AMAX stays the envelope's 12 deg (the tuner's 12.99 flew its 300 s flights, but
     # gusts then carry alpha past the stall limit more often on the study's long ones)
-    "ndoab-lift": {"LIFT_K1": 0.2705, "LIFT_K3": 2.743, "ATT_A2": 4.163, "ATT_A4": 11.44,
-                   "ATT_FILT_W": 5.102},
+    "ndoab-lift": {"LIFT_K1": 0.5723, "LIFT_K3": 6.249, "ATT_A2": 3.239, "ATT_A4": 16.1,
+                   "ATT_FILT_W": 4.315, "HGT_FOLLOW_K": 0.3686},
     "bs-lift": {"LIFT_K1": 0.6145, "LIFT_K3": 10.73, "ATT_A2": 11.78, "ATT_A4": 3.022,
-                "ATT_FILT_W": 3.918},
+                "ATT_FILT_W": 3.918, "HGT_FOLLOW_K": 0.1675},
     "pid-lift": {"PIDL_KP": 0.03032, "PIDL_KI": 0.001275, "PIDL_KD": 0.03112, "ATT_A2": 2.788,
                  "ATT_A4": 6.607, "ATT_FILT_W": 3.579},
     "tecs": {"TECS_TCONST": 0.2738, "TECS_PTCH_DAMP": 2.276, "TECS_THR_DAMP": 0.6414,
