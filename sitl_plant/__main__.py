@@ -27,6 +27,7 @@ from seaskim.procutil import add_link_guard_options, link_guard
 from sitl_plant.faults import add_fault_options, fault_settings
 from sitl_plant.honest import add_honest_options, honest_settings
 from sitl_plant.plant import PlantConfig
+from sitl_plant.preview import add_preview_options, preview_settings
 from sitl_plant.process import STARTUP_TIMEOUT_S, RunOptions, run
 from sitl_plant.sensor_options import add_sensor_options, sensor_settings
 from sitl_plant.waves import ENCOUNTERS, PRESETS, sea_state
@@ -70,6 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_sensor_options(p)
     add_honest_options(p)
     add_fault_options(p)
+    add_preview_options(p)
     p.add_argument("--hold-from", type=float, default=120.0, metavar="S",
                    help="when the flight's hold phase begins (s; default 120, the paper "
                         "scenario's): a random fault onset (--fault KIND:r) is drawn between "
@@ -114,7 +116,8 @@ def config_from_args(args: argparse.Namespace) -> PlantConfig:
         cruise_speed_m_s=args.cruise_speed, initial_height_m=args.initial_height,
         sensor_rate_hz=args.rate, physics_rate_hz=args.physics_rate,
         honest=honest_settings(args, args.preset, args.sea_state),
-        faults=fault_settings(args), hold_from_s=args.hold_from, duration_s=args.duration)
+        faults=fault_settings(args), hold_from_s=args.hold_from, duration_s=args.duration,
+        preview=preview_settings(args))
 
 
 def main(argv: list[str] | None = None) -> int:

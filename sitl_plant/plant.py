@@ -30,6 +30,7 @@ from sitl_plant.faults import Fault, Scheduled, faults_config, faults_summary, s
 from sitl_plant.footprint import airy_table
 from sitl_plant.honest import HonestPlant, heading_for
 from sitl_plant.ins import InsParams
+from sitl_plant.preview import PreviewParams, scan
 from sitl_plant.readings import MEASUREMENT, TRUTH, Measurement, Truth
 from sitl_plant.turbulence import MODELS as TURBULENCE_CODES
 from sitl_plant.turbulence import low_altitude
@@ -72,6 +73,9 @@ class PlantConfig:
     """When the scenario's hold begins (the paper scenario's 40 s cruise + 80 s descent) and
     ``duration_s`` the flight's end: the window of the faults' random onsets; nothing else."""
     duration_s: float = 708.0
+    preview: PreviewParams | None = None
+    """The forward-looking surface sensor (sitl_plant.preview); None: off, the plant of
+    before (its scans are drawn from their own stream and touch nothing else)."""
 
     def __post_init__(self) -> None:
         if self.initial_height_above not in ("surface", "msl"):
@@ -154,15 +158,16 @@ class RandomStreams(NamedTuple):
     turbulence: np.random.Generator  # the gusts' white noise
     dispersion: np.random.Generator  # the plant's model error, drawn once per flight
     faults: np.random.Generator  # the faults' random onsets, then radar-spikes' outliers
+    preview: np.random.Generator  # the forward-looking sensor's noise and dropouts
 
 
 def random_streams(seed: int) -> RandomStreams:
     """The seed split, once: one generator per stream from one seed
-    (``SeedSequence(seed).spawn(7)``; a SeedSequence's first children do not depend on how
+    (``SeedSequence(seed).spawn(8)``; a SeedSequence's first children do not depend on how
     many are spawned, so the sea, the radar noise and the INS noise of a seed did not change
     when later streams were added)."""
     return RandomStreams(*(np.random.default_rng(s)
-                           for s in np.random.SeedSequence(seed).spawn(7)))
+                           for s in np.random.SeedSequence(seed).spawn(8)))
 
 
 class CoreArrays(NamedTuple):
@@ -275,6 +280,7 @@ class Plant:
         """The injected faults with their onsets (drawn, if random) and frames."""
         _faults_config(self._cfg, self.faults, config.frame_dt_s)
         self._rng_faults = streams.faults
+        self._rng_preview = streams.preview
         self._core = _plantcore.make_core(
             self._cfg, self._st, self._ring, self._waves, self._airy, self._fixed_buf[:0],
             self._rng_sensors, self._rng_ins, self._rng_turbulence, self._rng_faults,
@@ -439,6 +445,17 @@ class Plant:
         """
         _core.plant_truth(self._cfg, self._st, self._out_t)
         return Truth._make(self._out_t[0].tolist())
+
+    def preview_scan(self, out: NDArray[np.float64]) -> int:
+        """The forward-looking sensor's scan at the current frame into ``out``
+        (``config.preview.points`` values: sitl_plant.preview); the NaN count. ValueError if
+        the sensor is off."""
+        p = self.config.preview
+        if p is None:
+            raise ValueError("the plant has no forward-looking sensor (PlantConfig.preview)")
+        s = self._st[0]
+        return scan(self._waves, p, self._rng_preview, self.t_s, float(s["x_m"]),
+                    float(s["h_cal_m"]), out)
 
     @property
     def impacted(self) -> bool:

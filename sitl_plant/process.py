@@ -21,6 +21,7 @@ from seaskim._jit import fast_entry
 from seaskim.compile_progress import CompileSteps
 from seaskim.linkfaults import LinkFaults
 from seaskim.outcomes import ExitCode, Outcome
+from seaskim.preview_wire import PreviewCodec
 from seaskim.procutil import EXIT_OUTPUT, STOP, write_text_atomic
 from seaskim.records import RecordWriteError, RecordWriter
 from seaskim.tlog import TlogWriter
@@ -66,6 +67,33 @@ class RunOptions:
     faults: LinkFaults | None = None
     spin: bool = True  # lockstep: busy-wait for the reply instead of sleeping in recv
     signing_key: bytes | None = None  # plant-link signing (per flight, from gcs sim)
+
+
+class _PreviewSender:
+    """The forward-looking sensor's scans as PREVIEW datagrams (seaskim.preview_wire)."""
+
+    def __init__(self, plant: Plant, frame_us: int, opts: RunOptions) -> None:
+        p = plant.config.preview
+        assert p is not None
+        self._plant, self._p, self._frame_us = plant, p, frame_us
+        self._every = p.every_frames(plant.config.sensor_rate_hz)
+        self._codec = PreviewCodec(opts.sysid, PLANT_COMPID, opts.signing_key)
+        self._out = np.zeros(p.points)
+        self.scans = self.missing = 0
+
+    def at(self, frame: int) -> bytes | None:
+        """The scan of ``frame`` (the plant at that frame), if one is due."""
+        if frame % self._every:
+            return None
+        self.missing += self._plant.preview_scan(self._out)
+        self.scans += 1
+        p = self._p
+        return self._codec.encode(frame * self._frame_us, frame // self._every,
+                                  p.range_min_m, p.spacing_m, self._out)
+
+    def summary(self) -> dict[str, object]:
+        return {"sensor": asdict(self._p), "scans": self.scans,
+                "samples_missing": self.missing}
 
 
 def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int:
@@ -183,6 +211,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
         return buf[:datagram_len[0]].tobytes()
 
     frame_step = fast_entry(_frame.frame_step, core, b"", ls, key, sig, streams, rows, buf)
+    preview = _PreviewSender(plant, frame_us, opts) if config.preview is not None else None
 
 
     k = 0
@@ -205,6 +234,12 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
         while True:
             if stop:
                 raise _Stopped(stop.signame)
+            if preview is not None:  # its scan, just before the frame's sensors (issue 23)
+                scan = preview.at(k)
+                if scan is not None:
+                    send(scan)
+                    if tlog is not None:
+                        tlog.write_datagram(scan, time.time_ns() // 1000)
             t_send = clock()
             send(datagram)
             if t_send >= rows_due:  # a part-filled block too, as often as the file flushes
@@ -328,6 +363,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
         "injected": {"out": asdict(faults.counters), "in": asdict(in_faults.counters)},
         **plant.honest_summary(),
         "faults": plant.faults_summary(),
+        "preview": None if preview is None else preview.summary(),
     }
     if out is not None:
         try:

@@ -14,6 +14,7 @@ from gcs_tools.flight import FlightSpec, fly
 from seaskim.outcomes import ExitCode, Outcome
 from sitl_plant.faults import add_fault_options
 from sitl_plant.honest import add_honest_options
+from sitl_plant.preview import add_preview_options
 from sitl_plant.sensor_options import add_sensor_options, sensor_settings
 
 
@@ -25,6 +26,7 @@ def register(sub: Any) -> None:
     add_sensor_options(p)
     add_honest_options(p)
     add_fault_options(p)
+    add_preview_options(p)
     p.add_argument("--json", type=Path, help="write the summary as JSON here")
     p.set_defaults(func=run)
 
@@ -36,7 +38,7 @@ def spec_from_args(args: argparse.Namespace) -> FlightSpec:
                       scenario=PaperScenario(duration_s=args.duration),
                       physics_rate_hz=args.physics_rate,
                       params=tuple(height_mode_params(args).items())).with_sensors(sensors).with_honest(
-        args).with_faults(args)
+        args).with_faults(args).with_preview(args)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -15,6 +15,7 @@ from gcs_tools.sitl import checked_params, prepare_out, run
 from seaskim.outcomes import ExitCode
 from sitl_plant.faults import add_fault_options
 from sitl_plant.honest import add_honest_options
+from sitl_plant.preview import add_preview_options, preview_settings
 from sitl_plant.sensor_options import add_sensor_options
 
 
@@ -33,6 +34,7 @@ def register(sub: Any) -> None:
     add_sensor_options(p)
     add_honest_options(p)
     add_fault_options(p)
+    add_preview_options(p)
     p.add_argument("--out", type=Path, default=Path("runs/sim"), metavar="DIR",
                    help="output folder (default runs/sim)")
     p.add_argument("--speed", type=float, default=None, metavar="X",
@@ -79,6 +81,7 @@ def _refuse_bad_args(
         args.param = [*args.param, *(f"{k}={v:g}" for k, v in height_mode_params(args).items())]
         try:
             args.checked_params = checked_params(args)  # run() flies with these
+            args.preview_sensor = preview_settings(args)
         except ValueError as e:  # ParamError included
             print(f"gcs sim: error: {e}", file=sys.stderr)
             return ExitCode.USAGE

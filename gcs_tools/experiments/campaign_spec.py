@@ -21,6 +21,7 @@ from gcs_tools.flight import FlightSpec
 from sitl_plant.faults import parse_faults
 from sitl_plant.honest import Overrides
 from sitl_plant.ins import InsParams
+from sitl_plant.preview import PreviewParams
 from sitl_plant.sensor_options import DEFAULT_CUTOFF_FP, components_for_cutoff
 from sitl_plant.waves import ENCOUNTERS, PRESETS, Encounter, Preset
 
@@ -62,6 +63,9 @@ class PlantOptions:
     faults: tuple[str, ...] = ()
     """Injected faults, each as the ``--fault`` flag's KIND[:AT_S[:DURATION_S[:VALUE]]]
     (sitl_plant.faults; ``faults = ["radar-stuck:200:30"]``)."""
+    preview: bool = False
+    """The forward-looking surface sensor with its defaults (``--preview``,
+    sitl_plant.preview)."""
 
     @property
     def honest(self) -> Overrides:
@@ -95,7 +99,8 @@ class PlantOptions:
             ins=InsParams(self.ins_noise_m, self.ins_vz_noise_m_s, self.ins_bias_drift_m_sqrt_s),
             wave_cutoff_fp=self.wave_cutoff_fp, n_wave_components=self.n_wave_components,
             honest=self.honest, ideal_plant=self.ideal_plant,
-            faults=parse_faults(self.faults))
+            faults=parse_faults(self.faults),
+            preview=PreviewParams() if self.preview else None)
 
 
 HONEST_KEYS: dict[str, str] = {
@@ -121,7 +126,7 @@ def plant_options(table: Mapping[str, Any], base: PlantOptions | None = None) ->
                 raise ValueError(f"faults: {e}") from None
             kw[k] = tuple(v)
             continue
-        if k in ("turbulence", "ideal_plant"):
+        if k in ("turbulence", "ideal_plant", "preview"):
             want = str if k == "turbulence" else bool
             if not isinstance(v, want):
                 raise ValueError(f"{k} must be a {want.__name__}, got {v!r}")
@@ -211,7 +216,7 @@ def flight_key(spec: FlightSpec, scenario: str) -> str:
     duration or speed a different flight even under the same scenario name.
     """
     if spec.faults:  # a flight with faults (issue 24): no key of before to keep
-        text = repr(spec) + repr(spec.honest_plant())
+        text = _repr(spec) + repr(spec.honest_plant())
     elif spec.honest_plant().ideal:  # the plant before issue 21: the key it had then
         tail = ", honest=(), ideal_plant=False)"
         text = _repr_without_faults(replace(spec, honest=(), ideal_plant=False))
@@ -223,9 +228,19 @@ def flight_key(spec: FlightSpec, scenario: str) -> str:
     return f"{spec.key()}-{scenario}-{digest}"
 
 
+def _repr(spec: FlightSpec) -> str:
+    """The repr of a spec, without the preview field when it is off (the key of a flight
+    of before issue 23 added it is kept)."""
+    text, tail = repr(spec), ", preview=None)"
+    if spec.preview is None:
+        assert text.endswith(tail)
+        return text[:-len(tail)] + ")"
+    return text
+
+
 def _repr_without_faults(spec: FlightSpec) -> str:
     """The repr of a spec without faults as it was before issue 24 added the field."""
-    text, tail = repr(spec), ", faults=())"
+    text, tail = _repr(spec), ", faults=())"
     assert text.endswith(tail)
     return text[:-len(tail)] + ")"
 

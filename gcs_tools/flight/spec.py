@@ -20,6 +20,7 @@ from sitl_plant.honest import (
 )
 from sitl_plant.ins import InsParams
 from sitl_plant.plant import PlantConfig
+from sitl_plant.preview import PreviewParams, preview_settings
 from sitl_plant.sensor_options import SensorSettings
 from sitl_plant.waves import Encounter, Preset, sea_state
 
@@ -53,6 +54,8 @@ class FlightSpec:
     faults: tuple[Fault, ...] = ()
     """Faults injected into the plant (sitl_plant.faults); random onsets are drawn in the
     scenario's hold phase."""
+    preview: PreviewParams | None = None
+    """The forward-looking surface sensor (sitl_plant.preview; None: off)."""
 
     def honest_plant(self) -> HonestPlant:
         """The honest plant this flight's plant flies (the preset's with ``honest`` over it)."""
@@ -73,7 +76,8 @@ class FlightSpec:
             physics_rate_hz=self.physics_rate_hz, n_wave_components=self.n_wave_components,
             wave_cutoff_fp=self.wave_cutoff_fp, ins=self.ins, honest=self.honest_plant(),
             hold_height_m=self.scenario.final_h_m, faults=self.faults,
-            hold_from_s=self.scenario.descent_end_s, duration_s=self.scenario.duration_s)
+            hold_from_s=self.scenario.descent_end_s, duration_s=self.scenario.duration_s,
+            preview=self.preview)
 
     def param_set(self) -> ParamSet:
         overrides = for_paper(self.controller, self.sea_level)
@@ -105,6 +109,10 @@ class FlightSpec:
         """This flight with the ``--fault`` flags (sitl_plant.faults); checks them
         (ValueError in one line)."""
         return replace(self, faults=fault_settings(args))
+
+    def with_preview(self, args: Any) -> FlightSpec:
+        """This flight with the ``--preview`` flags (sitl_plant.preview); checks them."""
+        return replace(self, preview=preview_settings(args))
 
     def with_(self, **changes: Any) -> FlightSpec:
         return replace(self, **changes)

@@ -26,6 +26,7 @@ from seaskim.outcomes import EXIT_OUTCOME, ExitCode
 from seaskim.procutil import EXIT_OUTPUT, PLANT_KEY_ENV, STOP, stop_signals_blocked
 from sitl_plant.faults import fault_argv
 from sitl_plant.honest import honest_argv
+from sitl_plant.preview import preview_argv
 from sitl_plant.process import TRUTH_COLUMNS
 from sitl_plant.sensor_options import sensor_argv
 
@@ -255,7 +256,9 @@ def run(args: argparse.Namespace) -> int:
             # the autopilot has compiled all it needs before READY: its first reply is a
             # matter of milliseconds, so a silence this long means it is gone
             "--startup-timeout", "30",
-            *sensor_argv(args), *honest_argv(args), "--parent-pid", str(os.getpid())]
+            *sensor_argv(args), *honest_argv(args),
+            *preview_argv(getattr(args, "preview_sensor", None)),
+            "--parent-pid", str(os.getpid())]
         if args.speed is not None:
             plant_argv += ["--speed", str(args.speed)]
         if args.faults:  # the hold phase a random onset is drawn in: the scenario's
