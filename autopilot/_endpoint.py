@@ -184,6 +184,7 @@ def step_reply(values: NDArray[np.float64], dt_s: float, core: NDArray[np.void],
     inp.t_s, inp.h_m, inp.hdot_m_s, inp.v_m_s, inp.gamma_rad = t, h, hdot, v, gamma
     inp.theta_rad, inp.q_rad_s, inp.h_cal_m = theta, q, h_cal
     inp.h_d_m, inp.hdot_d_m_s, inp.hddot_d_m_s2, inp.dt_s = h_d, hdot_d, hddot_d, dt_s
+    inp.x_m = x
     ctrl.control_step(core)
     out = core[0].out
     throttle, elevator = actuator_values(out.thrust_n, out.elevator_rad)

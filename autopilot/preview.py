@@ -26,9 +26,10 @@ the smaller as ``horizon_s`` (after ``t_last_s``) and :func:`surface_along` says
 time is inside it. The lower bound (the present) is covered when the window is older than
 r0 / (U + cg_min) (a few tenths of a second at the defaults).
 
-:func:`surface_along` evaluates the model along a straight path at the ground speed, with an
+:func:`surface_jets` (and :func:`surface_along`) evaluates the model along a straight path
+at the ground speed, with an
 optional zero-phase low-pass on the encounter frequency r_j = omega_j + kx_j U (each
-component scaled by 1 / (1 + (r_j / wc)^2): the reference of a law cannot follow what the
+component scaled by 1 / (1 + (r_j / wc)^4): the reference of a law cannot follow what the
 airframe cannot; a preview is non-causal, so the shaping costs no phase).
 """
 
@@ -41,7 +42,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from seaskim.layout import Records
+from seaskim.layout import Record, Records
 
 G_M_S2 = 9.80665  # the same g as seaskim.airframe (not imported: the model is the sea's)
 MAX_FREQ = 24
@@ -274,33 +275,53 @@ def predictor_fit(cfg: Records, st: Records, model: Records) -> bool:
 
 
 @njit(cache=True)
-def surface_along(model: Records, t_s: float, x_m: float, u_m_s: float, wc_rad_s: float
-                  ) -> tuple[float, float, float, bool]:
+def surface_jets(model: Records, t_s: float, x_m: float, u_m_s: float, wc_rad_s: float
+                 ) -> tuple[float, float, float, float, float, bool]:
+    """:func:`surface_jets_rec` of a one-element :data:`MODEL` array."""
+    return surface_jets_rec(model[0], t_s, x_m, u_m_s, wc_rad_s)
+
+
+@njit(cache=True)
+def surface_jets_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: float
+                     ) -> tuple[float, float, float, float, float, bool]:
     """The model's surface (INS frame) at ``x_m`` at ``t_s`` seen moving along the track at
-    ``u_m_s``: (eta, eta_dot, eta_ddot, inside the predictable zone); each component shaped
-    by 1 / (1 + (r / wc)^2), r its encounter frequency, when ``wc_rad_s`` > 0 (module doc).
-    Outside the zone the values are the model's all the same."""
-    m = model[0]
+    ``u_m_s`` and its first four time derivatives along that path: (eta, its rate,
+    acceleration, jerk and snap, inside the predictable zone); each component shaped by the
+    zero-phase 1 / (1 + (r / wc)^4), r its encounter frequency, when ``wc_rad_s`` > 0
+    (module doc). Outside the zone the values are the model's all the same; NaN without a
+    fit. ``m`` a :data:`MODEL` record (the controller's ``s.pv``)."""
     if not m.valid:
-        return math.nan, math.nan, math.nan, False
+        return math.nan, math.nan, math.nan, math.nan, math.nan, False
     dt = t_s - m.t_fit_s
     dx = x_m - m.x_fit_m
-    eta, rate, acc = m.mean_m, 0.0, 0.0
+    d0, d1, d2, d3, d4 = m.mean_m, 0.0, 0.0, 0.0, 0.0
     for p in range(m.n):
         r = m.omega_rad_s[p] + m.kx_rad_m[p] * u_m_s
         g = 1.0
         if wc_rad_s > 0.0:
             q = r / wc_rad_s
-            g = 1.0 / (1.0 + q * q)
+            q2 = q * q
+            g = 1.0 / (1.0 + q2 * q2)
         ph = m.omega_rad_s[p] * dt + m.kx_rad_m[p] * dx
         cs, sn = math.cos(ph), math.sin(ph)
         e = g * (m.a_m[p] * cs + m.b_m[p] * sn)
-        eta += e
-        rate += g * r * (m.b_m[p] * cs - m.a_m[p] * sn)
-        acc -= r * r * e
-    ahead = t_s - m.t_last_s
-    inside = ahead <= m.horizon_s
-    return eta, rate, acc, inside
+        e1 = g * r * (m.b_m[p] * cs - m.a_m[p] * sn)
+        r2 = r * r
+        d0 += e
+        d1 += e1
+        d2 -= r2 * e
+        d3 -= r2 * e1
+        d4 += r2 * r2 * e
+    inside = t_s - m.t_last_s <= m.horizon_s
+    return d0, d1, d2, d3, d4, inside
+
+
+@njit(cache=True)
+def surface_along(model: Records, t_s: float, x_m: float, u_m_s: float, wc_rad_s: float
+                  ) -> tuple[float, float, float, bool]:
+    """(eta, its rate, its acceleration, inside) of :func:`surface_jets`."""
+    d0, d1, d2, _, _, inside = surface_jets(model, t_s, x_m, u_m_s, wc_rad_s)
+    return d0, d1, d2, inside
 
 
 class Predictor:

@@ -355,6 +355,7 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
                 "stale": st.stale, "gaps": st.gaps, "dropped_datagrams": st.counters.dropped,
                 "link_counters": asdict(st.counters), "link_lost": link_lost,
                 "foreign_source": foreign, "plant_signing": signing is not None,
+                "preview_counters": asdict(endpoint.preview.counters),
                 "gcs_counters": asdict(gcs.counters), "gcs_peers_refused": peers.refused,
                 "final_mode": vehicle.mode, "radar": vehicle.controller.radar.counts(),
                 **failsafe_summary(vehicle.failsafe_log),

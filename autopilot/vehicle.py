@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot import _endpoint
+from autopilot import _endpoint, preview
 from autopilot.control import Command, Controller, Debug
 from autopilot.laws import LAWS
 from autopilot.laws._failsafe import FS_RADAR
@@ -27,6 +27,7 @@ from autopilot.reference import HeightReference, PaperScenario
 from seaskim import _codec, wire
 from seaskim._jit import fast_entry
 from seaskim.modes import MODES
+from seaskim.preview_wire import PreviewCodec
 from seaskim.wire import DecodedSensors
 
 LAW_FIELDS: tuple[str, ...] = tuple(dict.fromkeys(
@@ -335,6 +336,12 @@ class PlantLinkEndpoint:
         self._key, self._sig, self._streams = (
             (signing.key, signing.sig, signing.streams) if signing is not None
             else (_codec.NO_KEY, _codec.NO_SIG, _codec.NO_STREAMS))
+        self.preview = PreviewCodec(sysid, compid, None if signing is None
+                                    else signing.key.tobytes(), accept_sysid=sysid)
+        """The forward-looking sensor's scans (seaskim.preview_wire; its ``counters``)."""
+        self._pv_cfg = preview.PredictorParams().config()
+        self._pv_state = preview.new_state()
+        self._pv_pending: tuple[int, float, float, NDArray[np.float64]] | None = None
         self._frame = fast_entry(_endpoint.on_frame, b"", sysid, compid, self._key,
                                  self._streams, self._sig, self._counts, self._values,
                                  self._ep, True, vehicle.frame_dt_s, *vehicle.wire_args(),
@@ -358,6 +365,9 @@ class PlantLinkEndpoint:
         self.stepped = False
         if type(data) is not bytes:  # the compiled entry takes bytes only
             data = bytes(data)
+        if PreviewCodec.is_preview(data):  # a scan: used after the frame it was taken at
+            self._pv_pending = self.preview.decode(data)
+            return None
         v = self.vehicle
         out = self._out
         action, dropped = self._frame(data, self.sysid, self.compid, self._key, self._streams,
@@ -383,7 +393,27 @@ class PlantLinkEndpoint:
             return None  # dropped, or a late copy
         self._reply = out[:int(self._ep["len"][0])].tobytes()
         self.stepped = True
+        if action == _RESET:
+            preview.predictor_reset(self._pv_state, v.controller.core()["s"]["pv"])
+        if self._pv_pending is not None:
+            self._preview_scan()
         return self._reply
+
+    def _preview_scan(self) -> None:
+        """The pending scan into the predictor if it was taken at the frame just stepped (at
+        that frame's position and inertial height: what the in-process runner does)."""
+        assert self._pv_pending is not None
+        stamp_us, r0, dr, z = self._pv_pending
+        core = self.vehicle.controller.core()
+        inp = core["inp"][0]
+        if stamp_us != int(self._ep["last_us"][0]):
+            if stamp_us < int(self._ep["last_us"][0]):
+                self._pv_pending = None  # a scan for a frame gone by: dropped
+            return
+        self._pv_pending = None
+        preview.predictor_scan(self._pv_cfg, self._pv_state, core["s"]["pv"],
+                               float(inp["t_s"]), float(inp["x_m"]), float(inp["h_cal_m"]),
+                               r0, dr, z)
 
     @property
     def last_stamp_us(self) -> int:

@@ -446,6 +446,12 @@ class Plant:
         _core.plant_truth(self._cfg, self._st, self._out_t)
         return Truth._make(self._out_t[0].tolist())
 
+    @property
+    def preview_rng(self) -> np.random.Generator:
+        """The forward-looking sensor's stream (``RandomStreams.preview``) for a compiled
+        runner that scans itself."""
+        return self._rng_preview
+
     def preview_scan(self, out: NDArray[np.float64]) -> int:
         """The forward-looking sensor's scan at the current frame into ``out``
         (``config.preview.points`` values: sitl_plant.preview); the NaN count. ValueError if

@@ -117,14 +117,26 @@ def preview_scan(waves: WaveComponents, t_s: float, x_m: float, h_cal_m: float,
     return missing
 
 
+@njit(cache=True)
+def preview_scan_drawn(waves: WaveComponents, rng: np.random.Generator, t_s: float,
+                       x_m: float, h_cal_m: float, range_min_m: float, spacing_m: float,
+                       noise_std_m: float, dropout_prob: float, shadowing: bool,
+                       out: NDArray[np.float64]) -> int:
+    """:func:`preview_scan` with this scan's draws from ``rng`` (n normals, then n
+    uniforms), drawn in compiled code (the same draws whichever loop calls it)."""
+    n = out.shape[0]
+    noise = rng.standard_normal(n)
+    drops = rng.random(n)
+    return preview_scan(waves, t_s, x_m, h_cal_m, range_min_m, spacing_m, noise_std_m,
+                        dropout_prob, shadowing, noise, drops, out)  # type: ignore[arg-type]
+
+
 def scan(waves: WaveComponents, p: PreviewParams, rng: np.random.Generator, t_s: float,
          x_m: float, h_cal_m: float, out: NDArray[np.float64]) -> int:
-    """:func:`preview_scan` with this scan's draws from ``rng`` (n normals, then n
-    uniforms); ``out`` has ``p.points`` elements."""
-    noise = rng.standard_normal(p.points)
-    drops = rng.random(p.points)
-    return int(preview_scan(waves, t_s, x_m, h_cal_m, p.range_min_m, p.spacing_m,
-                            p.noise_std_m, p.dropout_prob, p.shadowing, noise, drops, out))
+    """:func:`preview_scan_drawn` with ``p``'s settings; ``out`` has ``p.points``
+    elements."""
+    return int(preview_scan_drawn(waves, rng, t_s, x_m, h_cal_m, p.range_min_m, p.spacing_m,
+                                  p.noise_std_m, p.dropout_prob, p.shadowing, out))
 
 
 # ---- the command line (sitl-plant, gcs fly, gcs sim) ---------------------------------------

@@ -21,10 +21,11 @@ from autopilot.reference import RefPoint
 def test_registry_orders_the_laws_by_their_ctrl_type_number() -> None:
     """Given the registered laws, then CONTROLLERS lists them by number 0..n-1 (the CTRL_TYPE
     values ground stations store), the paper's seven keep their historic numbers (and are
-    the ones marked ``in_paper``) and issue 11's attitude laws follow."""
+    the ones marked ``in_paper``), issue 11's attitude laws follow, then issue 23's
+    preview law."""
     paper = ("ndoab", "bs", "pid", "smc", "ndi", "eso", "ldo")
     assert CONTROLLERS == tuple(laws.LAWS) == (*paper, "ndoab-lift", "bs-lift", "tecs",
-                                               "pid-lift")
+                                               "pid-lift", "ndoab-preview")
     assert PAPER_CONTROLLERS == paper
     assert [cls.number for cls in laws.LAWS.values()] == list(range(len(CONTROLLERS)))
 

@@ -42,6 +42,7 @@ import numpy as np
 from numba import literal_unroll, njit
 from numba.core.errors import NumbaExperimentalFeatureWarning
 
+from autopilot import preview
 from autopilot.laws import LAWS, N_EXTRA_MAX, _attitude, _failsafe, _shared, _thrust, layout
 from autopilot.laws._failsafe import FS_RADAR, failsafe_reference, failsafe_step, radar_healthy
 from autopilot.laws._shared import (
@@ -63,7 +64,7 @@ LAW_FILES: tuple[str, ...] = tuple(dict.fromkeys(
 """The source files of the registered laws' steps."""
 DEPENDENCIES: tuple[str, ...] = (__file__, _shared.__file__, _failsafe.__file__, _thrust.__file__,
                                  _attitude.__file__, _kernels.__file__, layout.__file__,
-                                 *LAW_FILES)
+                                 preview.__file__, *LAW_FILES)
 """The source files compiled into :func:`control_step` (a compiled caller's cache depends on
 them: ``seaskim._jit.cache_depends_on``)."""
 cache_depends_on(*DEPENDENCIES)
@@ -110,16 +111,19 @@ STATE_DECL: layout.StateDecl = (
 """What a reset restores (the counters, ``created`` and ``mode_prev`` are kept)."""
 STATE = np.dtype([*layout.fields_of(layout.state_dtype(STATE_DECL)), ("invalid_frames", _I8),
                   ("no_sample_frames", _I8), ("mode_prev", _I8),
-                  ("created", np.uint8, (N_NUMBERS,))], align=True)
+                  ("created", np.uint8, (N_NUMBERS,)), ("pv", preview.MODEL)], align=True)
 """The state record (module doc): frames without a valid sample (never reset), of them
 those flown before any valid sample (never reset), HGT_MODE of the last configuration, the
-laws selected so far by CTRL_TYPE."""
+laws selected so far by CTRL_TYPE, and the sea predicted from the forward-looking sensor
+(``autopilot.preview.MODEL``: written by the frame's caller after a scan, read by a preview
+law; not reset with the laws)."""
 
 STEP = np.dtype([
     ("t_s", _F8), ("h_m", _F8), ("hdot_m_s", _F8), ("v_m_s", _F8), ("gamma_rad", _F8),
     ("theta_rad", _F8), ("q_rad_s", _F8), ("h_cal_m", _F8),  # the sensors (SI)
     ("h_d_m", _F8), ("hdot_d_m_s", _F8), ("hddot_d_m_s2", _F8),  # the reference
-    ("dt_s", _F8), ("valid", _B)], align=True)  # the control period; the sample is valid
+    ("dt_s", _F8), ("valid", _B),  # the control period; the sample is valid
+    ("x_m", _F8)], align=True)  # the along-track position (INS; NaN: none)
 """A control step's inputs (module doc)."""
 
 OUT = np.dtype([*record_fields(Command), *record_fields(Debug, skip=("extra",)),
@@ -166,6 +170,7 @@ def control_step(core: np.ndarray) -> None:
     x.t_s, x.v_m_s, x.gamma_rad = t_s, inp.v_m_s, inp.gamma_rad
     x.theta_rad, x.q_rad_s, x.h_cal_m = inp.theta_rad, inp.q_rad_s, h_cal_m
     x.dt_s, x.valid = inp.dt_s, valid
+    x.x_m = inp.x_m
     armed = c.fs.radar_enable != 0.0  # the radar failsafe (_failsafe.py): a sample is used
     if armed:  # only if healthy
         valid = radar_healthy(s.fs, s.sea, c.fs.radar_gate, c.mean_tau_s, inp.dt_s, h_m,

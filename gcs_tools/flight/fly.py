@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from autopilot.control import Controller
 from autopilot.vehicle import LAW_FIELDS, failsafe_changes, failsafe_summary
-from gcs_tools.flight.loop import N_NAMED, ROW, STATUS_OUTCOMES, fly_frames
+from gcs_tools.flight.loop import N_NAMED, ROW, STATUS_OUTCOMES, fly_frames, preview_run
 from gcs_tools.flight.metrics import flight_metrics
 from gcs_tools.flight.records import SIGNALS
 from gcs_tools.flight.spec import FlightSpec
@@ -65,8 +65,9 @@ def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
     rec = np.empty(n_frames // record_every + 1, ROW)
     law_cols = np.array([LAW_FIELDS.index(f) for f in ctrl.debug_fields if f in LAW_FIELDS],
                         dtype=np.int64)
+    pv = preview_run(cfg.preview, cfg.sensor_rate_hz, plant.preview_rng, ctl)
     steps, status, n_rec = fly_frames(plant.core, ctl, table, h0, n_frames, frame_us, dt,
-                                      record_every, law_cols, rec)
+                                      record_every, law_cols, rec, pv)
     series = {name: rec[name][:n_rec].copy() for name in SIGNALS[:N_NAMED]} | {
         name: rec["law"][:n_rec, i].copy() for i, name in enumerate(LAW_FIELDS)}
     return FlightResult(spec, series, Outcome(STATUS_OUTCOMES[status]),

@@ -26,6 +26,7 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     "tecs": {"TECS_TCONST": 0.2738, "TECS_PTCH_DAMP": 2.276, "TECS_THR_DAMP": 0.6414,
              "ATT_A2": 8.064, "ATT_A4": 2.572, "ATT_FILT_W": 4.5},
 }
+HONEST_GAINS["ndoab-preview"] = dict(HONEST_GAINS["ndoab-lift"])  # its law, with a preview
 """Law -> parameter -> value, for the honest plant."""
 
 

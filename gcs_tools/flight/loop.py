@@ -15,10 +15,13 @@ calls too (``sitl_plant._core``, ``seaskim.wire``, ``autopilot.reference``,
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from autopilot import preview as _preview
 from autopilot.laws import _core as ctrl
 from autopilot.laws._shared import Rec
 from autopilot.reference import reference_at
@@ -31,8 +34,12 @@ from seaskim.wire import actuator_values, applied_values, decoded_values, sensor
 from sitl_plant import _core as plant
 from sitl_plant import _plantcore
 from sitl_plant._plantcore import PlantCore
+from sitl_plant._wavesum import WaveComponents
+from sitl_plant.preview import PreviewParams, preview_scan_drawn
 
-cache_depends_on(__file__, *ctrl.DEPENDENCIES, *_plantcore.DEPENDENCIES,
+predictor_scan = _preview.predictor_scan
+cache_depends_on(__file__, *ctrl.DEPENDENCIES, *_plantcore.DEPENDENCIES, _preview.__file__,
+                 preview_scan_drawn.py_func.__code__.co_filename,
                  *(f.py_func.__code__.co_filename for f in (reference_at, lyapunov,
                                                             sensor_values)))
 
@@ -45,6 +52,37 @@ ROW = np.dtype([*((name, np.float64) for name in SIGNALS[:N_NAMED]),
 of floats in SIGNALS order, as a (n, len(SIGNALS)) float64 block's)."""
 
 STATUS_OUTCOMES = ("completed", "impact", "diverged", "envelope")
+
+
+class PreviewRun(NamedTuple):
+    """The forward-looking sensor's settings and draws, and the predictor's arrays (its
+    model: a view of the controller's ``s.pv``), for :func:`fly_frames`."""
+
+    every: int  # a scan every this many frames; 0: no sensor
+    r0_m: float
+    dr_m: float
+    noise_std_m: float
+    dropout_prob: float
+    shadowing: bool
+    rng: np.random.Generator
+    out: NDArray[np.float64]
+    cfg: Records
+    state: Records
+    model: Records
+
+
+def preview_run(p: PreviewParams | None, sensor_rate_hz: float, rng: np.random.Generator,
+                ctl: NDArray[np.void]) -> PreviewRun:
+    """:class:`PreviewRun` for the sensor ``p`` (None: off) and the controller record ``ctl``
+    (the predictor's defaults: ``autopilot.preview.PredictorParams``)."""
+    params = _preview.PredictorParams()
+    model = ctl["s"]["pv"]
+    if p is None:
+        return PreviewRun(0, 0.0, 1.0, 0.0, 0.0, False, rng, np.zeros(2), params.config(),
+                          _preview.new_state(), model)
+    return PreviewRun(p.every_frames(sensor_rate_hz), p.range_min_m, p.spacing_m,
+                      p.noise_std_m, p.dropout_prob, p.shadowing, rng, np.zeros(p.points),
+                      params.config(), _preview.new_state(), model)
 """``plant_status`` values 0-3 as :class:`seaskim.outcomes.Outcome` values."""
 
 
@@ -65,14 +103,34 @@ def _controller_columns(row: Record, out: Rec, law_cols: NDArray[np.int64]) -> N
 
 
 @njit(cache=True)
+def _preview_frame(pv: PreviewRun, waves: WaveComponents, k: int, t_true_s: float,
+                   x_true_m: float, h_cal_true_m: float, t_s: float, x_m: float,
+                   h_cal_m: float) -> None:
+    """Frame k's scan of the forward-looking sensor, if one is due (the plant's truth at the
+    frame), through the wire's float32 (seaskim.preview_wire) into the predictor (at the
+    frame's decoded position and inertial height), as the two processes do it."""
+    if pv.every <= 0 or k % pv.every != 0:
+        return
+    out = pv.out
+    preview_scan_drawn(waves, pv.rng, t_true_s, x_true_m, h_cal_true_m, pv.r0_m, pv.dr_m,
+                       pv.noise_std_m, pv.dropout_prob, pv.shadowing, out)
+    for j in range(out.shape[0]):
+        out[j] = np.float64(np.float32(out[j]))
+    predictor_scan(pv.cfg, pv.state, pv.model, t_s, x_m, h_cal_m,
+                   np.float64(np.float32(pv.r0_m)), np.float64(np.float32(pv.dr_m)), out)
+
+
+@njit(cache=True)
 def fly_frames(core: PlantCore, ctl: NDArray[np.void], ref_table: NDArray[np.float64],
                ref_h0_m: float,
                n_frames: int, frame_us: int, dt_s: float, record_every: int,
-               law_cols: NDArray[np.int64], rec: Records) -> tuple[int, int, int]:
+               law_cols: NDArray[np.int64], rec: Records,
+               pv: PreviewRun) -> tuple[int, int, int]:
     """Fly the plant ``core`` (``Plant.core``, its fixed wave made for n_frames + 1 frames)
     frames 0..n_frames (or to the first impact, divergence or stall); every
     ``record_every``-th frame one :data:`ROW` record of ``rec`` (the law's ``Debug.extra``
-    value j goes to ``row.law[law_cols[j]]``, the other law fields are NaN).
+    value j goes to ``row.law[law_cols[j]]``, the other law fields are NaN). ``pv``: the
+    forward-looking sensor and the predictor (:func:`preview_run`; ``every`` 0: none).
 
     Returns (frames flown, plant status at the end (STATUS_OUTCOMES), rows written).
     """
@@ -96,7 +154,9 @@ def fly_frames(core: PlantCore, ctl: NDArray[np.void], ref_table: NDArray[np.flo
         inp.t_s, inp.h_m, inp.hdot_m_s, inp.v_m_s, inp.gamma_rad = t, h, hdot, v, gamma
         inp.theta_rad, inp.q_rad_s, inp.h_cal_m = theta, q, h_cal
         inp.h_d_m, inp.hdot_d_m_s, inp.hddot_d_m_s2, inp.dt_s = h_d, hdot_d, hddot_d, dt_s
+        inp.x_m = x
         ctrl.control_step(ctl)
+        _preview_frame(pv, waves, k, k * cfg[0].frame_dt_s, s.x_m, s.h_cal_m, t, x, h_cal)
         c0, c1 = actuator_values(out.thrust_n, out.elevator_rad)
         thrust, elevator = applied_values(c0, c1)
         plant.plant_set_actuators(cfg, pst, thrust, elevator)

@@ -1,0 +1,77 @@
+"""``ndoab-preview`` (issue 23 item 3): registered like any law, ``ndoab-lift`` without a
+preview, a preview flight the same in-process and through ``gcs sim``."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from autopilot.laws import LAWS
+from autopilot.reference import PaperScenario
+from gcs_tools.flight import FlightSpec, fly, merged_series
+from gcs_tools.flight.honest_gains import HONEST_GAINS
+from sitl_plant.preview import PreviewParams
+
+_SHORT = PaperScenario(cruise_s=5.0, descent_s=15.0, duration_s=40.0)
+
+
+def _spec(law: str, preview: PreviewParams | None, **kw: object) -> FlightSpec:
+    return FlightSpec(controller=law, sea_level=5, preset="realistic", encounter="head",
+                      seed=1, scenario=_SHORT, honest=(("heading_deg", 180.0),),
+                      preview=preview).with_(**kw)
+
+
+def test_registered_with_its_rows_and_the_lift_laws_gains() -> None:
+    cls = LAWS["ndoab-preview"]
+    assert cls.number == 11
+    assert {p.name for p in cls.params} == {"PV_WC", "PV_LEAD", "PV_ACC_MAX", "PV_INV"}
+    assert HONEST_GAINS["ndoab-preview"]["LIFT_K1"] == HONEST_GAINS["ndoab-lift"]["LIFT_K1"]
+    assert cls.debug_fields[-1] == "preview_on"
+
+
+def test_without_a_preview_it_flies_ndoab_lift_bit_for_bit() -> None:
+    a = fly(_spec("ndoab-preview", None)).series
+    b = fly(_spec("ndoab-lift", None)).series
+    assert np.array_equal(a["h_m"], b["h_m"]) and np.array_equal(a["elevator_rad"],
+                                                                   b["elevator_rad"])
+    assert np.all(a["preview_on"] == 0.0)
+
+
+def test_with_a_preview_it_follows_the_predicted_surface() -> None:
+    """Ideal plant, head sea level 5: the preview is on once fitted, the predicted surface
+    is within 0.3 m of the truth, and the height above the surface beats ndoab-lift's."""
+    long = PaperScenario(duration_s=200.0)
+    r = fly(_spec("ndoab-preview", PreviewParams(), scenario=long, ideal_plant=True))
+    s = r.series
+    hold = s["t_s"] >= long.descent_end_s
+    assert np.mean(s["preview_on"][hold]) == 1.0
+    err = s["eta_pred_m"][hold] - s["eta_m"][hold]
+    assert np.std(err) < 0.3
+    lift = fly(_spec("ndoab-lift", None, scenario=long, ideal_plant=True)).metrics()
+    m = r.metrics()
+    assert m["outcome"] == "completed"
+    assert m["rmse_m"] < 0.8 * lift["rmse_m"] and m["rmse_m"] < m["level_flight_rmse_m"]
+
+
+def test_sim_with_preview_matches_inprocess(tmp_path: Path) -> None:
+    """The PREVIEW messages through two processes (signed link): h(t) to 1e-9 m."""
+    r = subprocess.run(
+        [sys.executable, "-m", "gcs_tools", "sim", "--quiet", "--out", str(tmp_path),
+         "--preset", "realistic", "--encounter", "head", "--heading-deg", "180",
+         "--sea-state", "5", "--seed", "1", "--controller", "ndoab-preview", "--preview",
+         "--duration", "40"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    sim = merged_series(tmp_path)
+    ref = fly(_spec("ndoab-preview", PreviewParams(), scenario=PaperScenario(duration_s=40.0)))
+    assert len(sim["h_m"]) == len(ref.series["h_m"]) == 4001
+    assert np.max(np.abs(sim["h_m"] - ref.series["h_m"])) <= 1e-9
+    assert np.nanmax(np.abs(sim["eta_pred_m"] - ref.series["eta_pred_m"])) <= 1e-9
+    assert np.any(ref.series["preview_on"] == 1.0)
+    counters = json.loads((tmp_path / "autopilot_summary.json").read_text())[
+        "preview_counters"]
+    assert counters == {"scans": 201, "refused": 0, "bad_samples": 0}
+    assert json.loads((tmp_path / "plant_summary.json").read_text())["preview"]["scans"] == 201
