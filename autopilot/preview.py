@@ -348,3 +348,14 @@ class Predictor:
         u = float(self.model[0]["u_m_s"]) if u_m_s is None else u_m_s
         e, r, a, ok = surface_along(self.model, t_s, x_m, u, wc_rad_s)
         return float(e), float(r), float(a), bool(ok)
+
+
+def warm_predictor() -> None:
+    """Compile (or load from numba's cache) the predictor's entry points: a scan arriving
+    mid-flight must not wait for the compiler."""
+    pred = Predictor(PredictorParams(fit_every=1, min_points=2))
+    z = np.full(4, -15.0)
+    pred.scan(0.0, 0.0, 15.0, 10.0, 2.0, z)
+    pred.scan(0.2, 5.0, 15.0, 10.0, 2.0, z)
+    pred.at(0.3, 7.5)
+    pred.reset()

@@ -16,6 +16,7 @@ from autopilot.gcs_link import GcsLink
 from autopilot.gcs_routes import Routed
 from autopilot.laws import LAWS
 from autopilot.params import ParamSet, for_paper
+from autopilot.preview import warm_predictor
 from autopilot.reference import PaperScenario
 from autopilot.vehicle import DEBUG_COLUMNS, PlantLinkEndpoint, Vehicle, failsafe_summary
 from seaskim.compile_progress import CompileSteps
@@ -99,6 +100,7 @@ def _warm_link(vehicle: Vehicle, steps: CompileSteps) -> None:
     with steps.step("the link codec and the reference"):
         warm_up()
         vehicle.reference.at(0.0)
+        warm_predictor()
 
 
 def compile_ahead(steps: CompileSteps) -> None:

@@ -40,8 +40,12 @@ def _plant(steps: CompileSteps) -> None:
     # the plant's own modules only (as the sitl-plant process: gcs_tools.flight would import
     # the controller, whose compile is the autopilot target's)
     import argparse
+    from dataclasses import replace
+
+    import numpy as np
 
     from sitl_plant.plant import Plant, PlantConfig
+    from sitl_plant.preview import PreviewParams
     from sitl_plant.process import warm_up_frame
     from sitl_plant.sensor_options import add_sensor_options, sensor_settings
     from sitl_plant.waves import Encounter, Preset, sea_state
@@ -55,7 +59,8 @@ def _plant(steps: CompileSteps) -> None:
                              wave_cutoff_fp=sensors.wave_cutoff_fp,
                              n_wave_components=sensors.n_wave_components)
         with steps.step(f"the plant ({preset} preset)"):
-            Plant(config)
+            plant = Plant(replace(config, preview=PreviewParams()))
+            plant.preview_scan(np.zeros(PreviewParams().points))  # the --preview scan
             warm_up_frame(config)
 
 
