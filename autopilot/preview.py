@@ -64,12 +64,15 @@ MODEL = np.dtype([
     ("n", _I8),  # components used (2 n_freq)
     ("omega_rad_s", _F8, (N_COMP,)), ("kx_rad_m", _F8, (N_COMP,)),
     ("a_m", _F8, (N_COMP,)), ("b_m", _F8, (N_COMP,)),
+    # the fit before, in this fit's phase origin, faded out over blend_s from blend_t0_s
+    ("mean_old_m", _F8), ("a_old_m", _F8, (N_COMP,)), ("b_old_m", _F8, (N_COMP,)),
+    ("blend_t0_s", _F8), ("blend_s", _F8),
 ], align=True)
 """The fitted sea (module doc); in the controller's state as ``s.pv``."""
 
 CONFIG = np.dtype([
     ("n_freq", _I8), ("k_lo_rad_m", _F8), ("k_hi_rad_m", _F8), ("window_scans", _I8),
-    ("fit_every", _I8), ("ridge", _F8), ("min_points", _I8)], align=True)
+    ("fit_every", _I8), ("ridge", _F8), ("min_points", _I8), ("blend_s", _F8)], align=True)
 """The predictor's settings (:class:`PredictorParams`)."""
 
 STATE = np.dtype([
@@ -94,6 +97,8 @@ class PredictorParams:
     fit_every: int = 2
     ridge: float = 0.01
     min_points: int = 60
+    blend_s: float = 0.0
+    """A new fit fades in over this long (s; 0: at once), so the surface flown has no jump."""
 
     def __post_init__(self) -> None:
         if not 1 <= self.n_freq <= MAX_FREQ:
@@ -113,6 +118,7 @@ class PredictorParams:
         r["window_scans"], r["fit_every"], r["ridge"] = self.window_scans, self.fit_every, \
             self.ridge
         r["min_points"] = self.min_points
+        r["blend_s"] = self.blend_s
         return c
 
 
@@ -193,6 +199,37 @@ def predictor_scan(cfg: Records, st: Records, model: Records, t_s: float, x_m: f
 
 
 @njit(cache=True)
+def _fade(m: Record, t_s: float) -> tuple[float, float, float]:
+    """The weight of the newest fit at ``t_s`` while fading in from the one before (a
+    smoothstep over ``blend_s``: 1 after it, or without a fade) and its two rates."""
+    if m.blend_s <= 0.0:
+        return 1.0, 0.0, 0.0
+    tau = (t_s - m.blend_t0_s) / m.blend_s
+    if tau >= 1.0:
+        return 1.0, 0.0, 0.0
+    if tau <= 0.0:
+        return 0.0, 0.0, 0.0
+    d = m.blend_s
+    return tau * tau * (3.0 - 2.0 * tau), 6.0 * tau * (1.0 - tau) / d, (6.0 - 12.0 * tau) / (
+        d * d)
+
+
+@njit(cache=True)
+def _blended_coeffs(m: Record, p: int, t_s: float) -> tuple[float, float]:
+    """Component p's (a, b) at ``t_s`` in the current phase origin, faded."""
+    w = _fade(m, t_s)[0]
+    return (w * m.a_m[p] + (1.0 - w) * m.a_old_m[p],
+            w * m.b_m[p] + (1.0 - w) * m.b_old_m[p])
+
+
+@njit(cache=True)
+def _blended_at(m: Record, t_s: float) -> float:
+    """The faded mean level at ``t_s``."""
+    w = _fade(m, t_s)[0]
+    return w * m.mean_m + (1.0 - w) * m.mean_old_m
+
+
+@njit(cache=True)
 def predictor_fit(cfg: Records, st: Records, model: Records) -> bool:
     """Fit the bank to the window's samples (module doc); False if too few samples or the
     system is singular (the model is then left as it was)."""
@@ -254,6 +291,20 @@ def predictor_fit(cfg: Records, st: Records, model: Records) -> bool:
         ss += x[a] * rhs[a]
     res = zz - ss - reg
     m.resid_rms_m = math.sqrt(max(res, 0.0) / n_pts)
+    blend = m.valid and m.n == nc and c.blend_s > 0.0
+    if blend:  # the sea as flown until now, in the new phase origin, to fade from
+        eta_old = _blended_at(m, t0)  # where the fade before had got to
+        m.mean_old_m = eta_old
+        for p in range(nc):
+            a_now, b_now = _blended_coeffs(m, p, t0)
+            shift = omega[p] * (t0 - m.t_fit_s) + kx[p] * (x0 - m.x_fit_m)
+            cs, sn = math.cos(shift), math.sin(shift)
+            # a cos(q + shift) + b sin(q + shift) = (a cs + b sn) cos q + (b cs - a sn) sin q
+            m.a_old_m[p] = a_now * cs + b_now * sn
+            m.b_old_m[p] = b_now * cs - a_now * sn
+        m.blend_t0_s, m.blend_s = t0, c.blend_s
+    else:
+        m.blend_s = 0.0
     m.mean_m = x[0]
     m.n = nc
     for p in range(nc):
@@ -294,7 +345,11 @@ def surface_jets_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: 
         return math.nan, math.nan, math.nan, math.nan, math.nan, False
     dt = t_s - m.t_fit_s
     dx = x_m - m.x_fit_m
-    d0, d1, d2, d3, d4 = m.mean_m, 0.0, 0.0, 0.0, 0.0
+    # the fade itself is left out of the rates: a correction of a few cm over blend_s, not a
+    # motion of the sea (its rates would put the fits' differences into the feed-forward)
+    w = _fade(m, t_s)[0]
+    d0 = w * m.mean_m + (1.0 - w) * m.mean_old_m
+    d1 = d2 = d3 = d4 = 0.0
     for p in range(m.n):
         r = m.omega_rad_s[p] + m.kx_rad_m[p] * u_m_s
         g = 1.0
@@ -304,14 +359,17 @@ def surface_jets_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: 
             g = 1.0 / (1.0 + q2 * q2)
         ph = m.omega_rad_s[p] * dt + m.kx_rad_m[p] * dx
         cs, sn = math.cos(ph), math.sin(ph)
-        e = g * (m.a_m[p] * cs + m.b_m[p] * sn)
-        e1 = g * r * (m.b_m[p] * cs - m.a_m[p] * sn)
+        a = w * m.a_m[p] + (1.0 - w) * m.a_old_m[p]
+        b = w * m.b_m[p] + (1.0 - w) * m.b_old_m[p]
+        e = g * (a * cs + b * sn)
+        e1 = g * r * (b * cs - a * sn)
         r2 = r * r
         d0 += e
         d1 += e1
         d2 -= r2 * e
         d3 -= r2 * e1
         d4 += r2 * r2 * e
+
     inside = t_s - m.t_last_s <= m.horizon_s
     return d0, d1, d2, d3, d4, inside
 

@@ -205,3 +205,24 @@ def test_predictor_refuses_bad_input_and_resets_on_time_going_back() -> None:
     assert pred.at(0.3, 7.5)[3] is False
     with pytest.raises(ValueError):
         PredictorParams(n_freq=0)
+
+
+def test_the_fade_makes_the_surface_continuous_across_fits() -> None:
+    """With ``blend_s`` a new fit fades in: the surface just after a fit is the one flown
+    just before it (to the rounding), where without it jumps by the fits' difference."""
+    waves = _waves()
+    p = PreviewParams()
+    jumps = {}
+    for blend in (0.0, 0.4):
+        pred = Predictor(PredictorParams(blend_s=blend))
+        rng = np.random.default_rng(3)
+        out = np.zeros(p.points)
+        worst = 0.0
+        for k in range(80):
+            t, x = 0.2 * k, 5.0 * k
+            scan(waves, p, rng, t, x, 15.0, out)
+            before = pred.at(t + 1e-6, x + 25e-6, 25.0)[0] if pred.model[0]["valid"] else None
+            if pred.scan(t, x, 15.0, p.range_min_m, p.spacing_m, out) and before is not None:
+                worst = max(worst, abs(pred.at(t + 1e-6, x + 25e-6, 25.0)[0] - before))
+        jumps[blend] = worst
+    assert jumps[0.4] < 1e-3 < jumps[0.0]
