@@ -65,14 +65,15 @@ def test_honest_plant_keys_and_flight_keys() -> None:
     paper = FlightSpec()
     assert flight_key(paper, "x") == flight_key(plant_options({}).apply(paper), "x")
     assert flight_key(paper, "x").endswith("-x-" + __import__("hashlib").sha1(
-        repr(paper).replace(", honest=(), ideal_plant=False, faults=())", ")").encode()
+        repr(paper).replace(", honest=(), ideal_plant=False, faults=(), preview=None)",
+                            ")").encode()
     ).hexdigest()[:10])
     real = FlightSpec(preset="realistic", encounter="head", sea_level=5)
     ideal = plant_options({"ideal_plant": True}).apply(real)
     assert flight_key(real, "x") != flight_key(ideal, "x")
     assert flight_key(ideal, "x") == flight_key(real, "x").rsplit("-", 1)[0] + "-" + (
         __import__("hashlib").sha1(repr(real).replace(", honest=(), ideal_plant=False, "
-                                                      "faults=())", ")")
+                                                      "faults=(), preview=None)", ")")
                                    .encode()).hexdigest()[:10])
     with pytest.raises(ValueError, match="turbulence must be a str"):
         plant_options({"turbulence": 3})

@@ -226,3 +226,19 @@ def test_the_fade_makes_the_surface_continuous_across_fits() -> None:
                 worst = max(worst, abs(pred.at(t + 1e-6, x + 25e-6, 25.0)[0] - before))
         jumps[blend] = worst
     assert jumps[0.4] < 1e-3 < jumps[0.0]
+
+
+def test_campaign_key_and_flight_keys() -> None:
+    """``preview = true`` in a campaign's plant table sets the sensor; a flight without it
+    keeps the key it had before the field existed."""
+    from gcs_tools.experiments.campaign_spec import flight_key, plant_options
+    from gcs_tools.flight import FlightSpec
+    spec = plant_options({"preview": True}).apply(FlightSpec())
+    assert spec.preview == PreviewParams()
+    assert plant_options({}).apply(FlightSpec()).preview is None
+    with pytest.raises(ValueError, match="preview must be a bool"):
+        plant_options({"preview": 1})
+    plain = FlightSpec()
+    assert "preview" not in flight_key(plain, "s").split("-")[-2]
+    assert flight_key(plain, "s") != flight_key(spec, "s")
+    assert repr(plain).endswith(", preview=None)")

@@ -215,8 +215,8 @@ def flight_key(spec: FlightSpec, scenario: str) -> str:
     The digest (of the frozen spec's repr: every field, floats exactly) makes a changed
     duration or speed a different flight even under the same scenario name.
     """
-    if spec.faults:  # a flight with faults (issue 24): no key of before to keep
-        text = _repr(spec) + repr(spec.honest_plant())
+    if spec.faults or spec.preview is not None:  # with faults (issue 24) or the preview
+        text = _repr(spec) + repr(spec.honest_plant())  # sensor (23): no key of before
     elif spec.honest_plant().ideal:  # the plant before issue 21: the key it had then
         tail = ", honest=(), ideal_plant=False)"
         text = _repr_without_faults(replace(spec, honest=(), ideal_plant=False))
