@@ -34,6 +34,8 @@ DURATION_S = 240.0
 START = {"LIFT_K1": 0.2705, "LIFT_K3": 2.743, "ATT_A2": 4.163, "ATT_A4": 11.44,
          "ATT_FILT_W": 5.102, "PV_WC": 2.5, "LIFT_L0": 20.0}
 """The first round's start: ndoab-lift's honest gains (its LIFT_L0 default) and PV_WC 2.5."""
+EXTRA = {"PV_LEAD": 0.05, "PV_INV": 0.9}
+"""Tuned too with ``--more`` (the third round): the feed-forward's lead and inversion."""
 
 
 def flight_cost(gains: dict[str, float], level: int, heading_deg: float, seed: int) -> float:
@@ -61,10 +63,11 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--span", type=float, default=4.0)
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--more", action="store_true", help="also tune PV_LEAD and PV_INV")
     ap.add_argument("--start", type=Path, default=None,
                     help="a JSON of an earlier round: start from its best")
     args = ap.parse_args()
-    start = dict(START)
+    start = dict(START) | (EXTRA if args.more else {})
     if args.start is not None:
         start |= json.loads(args.start.read_text())["best"]["gains"]
     names = list(start)

@@ -29,7 +29,7 @@ def test_registered_with_its_rows_and_the_lift_laws_gains() -> None:
     cls = LAWS["ndoab-preview"]
     assert cls.number == 11
     assert {p.name for p in cls.params} == {"PV_WC", "PV_LEAD", "PV_ACC_MAX", "PV_INV"}
-    assert HONEST_GAINS["ndoab-preview"]["LIFT_K1"] == HONEST_GAINS["ndoab-lift"]["LIFT_K1"]
+    assert set(HONEST_GAINS["ndoab-lift"]) <= set(HONEST_GAINS["ndoab-preview"])
     assert cls.debug_fields[-1] == "preview_on"
 
 

@@ -26,7 +26,11 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     "tecs": {"TECS_TCONST": 0.2738, "TECS_PTCH_DAMP": 2.276, "TECS_THR_DAMP": 0.6414,
              "ATT_A2": 8.064, "ATT_A4": 2.572, "ATT_FILT_W": 4.5},
 }
-HONEST_GAINS["ndoab-preview"] = dict(HONEST_GAINS["ndoab-lift"])  # its law, with a preview
+# ndoab-preview (issue 23): scripts/tune_preview.py, three rounds (docs/results/tuning/
+# ndoab-preview-round*.json; docs/preview.md): level 5, headings 180 and 0, seeds 1000-1001
+HONEST_GAINS["ndoab-preview"] = {
+    "LIFT_K1": 2.050, "LIFT_K3": 5.126, "LIFT_L0": 63.33, "ATT_A2": 4.227, "ATT_A4": 9.345,
+    "ATT_FILT_W": 11.19, "PV_WC": 3.315, "PV_LEAD": 0.03527, "PV_INV": 1.0}
 """Law -> parameter -> value, for the honest plant."""
 
 
