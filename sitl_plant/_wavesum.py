@@ -145,3 +145,16 @@ def wave_points(waves: WaveComponents, t_s: NDArray[np.float64], x_m: NDArray[np
     for j in range(t_s.shape[0]):
         out[j, 0], out[j, 1], out[j, 2] = wave_point(waves, t_s[j], x_m[j], xdot_m_s[j],
                                                      xddot_m_s2[j])
+
+
+@njit(cache=True)
+def wave_elevation(waves: WaveComponents, t_s: float, x_m: float,
+                   scratch: NDArray[np.float64]) -> float:
+    """:func:`wave_point`'s eta alone (the same terms, the same pairwise order: the same
+    bits), at time ``t_s`` and along-track ``x_m``; ``scratch`` has one slot per component
+    (a caller evaluating many points allocates it once)."""
+    a, w, ph, kk = waves.amplitude_m, waves.omega_rad_s, waves.phase_rad, waves.kappa_k_rad_m
+    n = a.shape[0]
+    for i in range(n):
+        scratch[i] = a[i] * math.cos(w[i] * t_s + kk[i] * x_m + ph[i])
+    return _pairwise_sum(scratch, 0, n)
