@@ -366,6 +366,8 @@ class PlantLinkEndpoint:
         if type(data) is not bytes:  # the compiled entry takes bytes only
             data = bytes(data)
         if PreviewCodec.is_preview(data):  # a scan: used after the frame it was taken at
+            if self._pv_pending is not None:
+                self.preview.counters.unused += 1
             self._pv_pending = self.preview.decode(data)
             return None
         v = self.vehicle
@@ -409,6 +411,7 @@ class PlantLinkEndpoint:
         if stamp_us != int(self._ep["last_us"][0]):
             if stamp_us < int(self._ep["last_us"][0]):
                 self._pv_pending = None  # a scan for a frame gone by: dropped
+                self.preview.counters.unused += 1
             return
         self._pv_pending = None
         preview.predictor_scan(self._pv_cfg, self._pv_state, core["s"]["pv"],

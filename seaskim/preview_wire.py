@@ -43,6 +43,7 @@ class PreviewCounters:
     scans: int = 0
     refused: int = 0  # not decodable, bad CRC or signature, bad range or spacing
     bad_samples: int = 0  # infinite or out of range: read as no return
+    unused: int = 0  # decoded, but its frame was never stepped (replaced, or gone by)
 
 
 def wire_values(range_min_m: float, spacing_m: float, heights_m: NDArray[np.float64]

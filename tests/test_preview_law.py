@@ -34,8 +34,11 @@ def test_registered_with_its_rows_and_the_lift_laws_gains() -> None:
 
 
 def test_without_a_preview_it_flies_ndoab_lift_bit_for_bit() -> None:
-    a = fly(_spec("ndoab-preview", None)).series
-    b = fly(_spec("ndoab-lift", None)).series
+    """With the same gains (on the honest plant each has its own tuned set: here both fly
+    ndoab-lift's)."""
+    same = tuple((HONEST_GAINS["ndoab-lift"] | {"LIFT_L0": 20.0}).items())
+    a = fly(_spec("ndoab-preview", None, params=same)).series
+    b = fly(_spec("ndoab-lift", None, params=same)).series
     assert np.array_equal(a["h_m"], b["h_m"]) and np.array_equal(a["elevator_rad"],
                                                                    b["elevator_rad"])
     assert np.all(a["preview_on"] == 0.0)
@@ -73,5 +76,28 @@ def test_sim_with_preview_matches_inprocess(tmp_path: Path) -> None:
     assert np.any(ref.series["preview_on"] == 1.0)
     counters = json.loads((tmp_path / "autopilot_summary.json").read_text())[
         "preview_counters"]
-    assert counters == {"scans": 201, "refused": 0, "bad_samples": 0}
+    assert counters == {"scans": 201, "refused": 0, "bad_samples": 0, "unused": 0}
     assert json.loads((tmp_path / "plant_summary.json").read_text())["preview"]["scans"] == 201
+
+
+def test_the_endpoint_counts_bad_scans_and_never_raises() -> None:
+    """Garbage that looks like a PREVIEW frame, a NaN range, an unsigned scan on a signed
+    link: each dropped and counted, no reply, no exception; a good scan for a frame never
+    flown is counted unused when the next one replaces it."""
+    from autopilot.params import ParamSet, for_paper
+    from autopilot.vehicle import PlantLinkEndpoint, Vehicle
+    from seaskim.preview_wire import PreviewCodec
+    from seaskim.wire import LinkSigning
+    key = bytes(range(32))
+    ep = PlantLinkEndpoint(Vehicle(ParamSet(for_paper("ndoab-preview", 5)), PaperScenario(),
+                                   0.01), 1, 1, 10_000, LinkSigning(key))
+    z = np.full(10, -15.0)
+    good = PreviewCodec(1, 25, key)
+    for data in (b"\xfd" + bytes([20, 0, 0, 0, 1, 25, 0x5E, 0x01, 0]) + bytes(30),
+                 good.encode(0, 0, float("nan"), 2.0, z),
+                 PreviewCodec(1, 25).encode(0, 0, 10.0, 2.0, z)):
+        assert ep.on_datagram(data) is None
+    assert ep.preview.counters.refused == 3
+    assert ep.on_datagram(good.encode(10_000, 1, 10.0, 2.0, z)) is None
+    assert ep.on_datagram(good.encode(20_000, 2, 10.0, 2.0, z)) is None
+    assert ep.preview.counters.scans == 2 and ep.preview.counters.unused == 1
