@@ -79,7 +79,8 @@ def test_control_step_called_from_njit_code_equals_the_facade(law: str, mode: in
         assert (got["thrust_n"], got["elevator_rad"]) == tuple(cmd), f"step {i}"
         for name in dbg._fields:
             if name == "extra":
-                assert tuple(got["extra"][:got["n_extra"]]) == dbg.extra, f"step {i}"
+                assert np.array_equal(got["extra"][:got["n_extra"]], np.array(dbg.extra),
+                                      equal_nan=True), f"step {i}"  # NaN: no value
             else:
                 assert got[name] == getattr(dbg, name) or (
                     math.isnan(got[name]) and math.isnan(getattr(dbg, name))), (i, name)
