@@ -15,6 +15,7 @@ from gcs_tools.sitl import checked_params, prepare_out, run
 from seaskim.outcomes import ExitCode
 from sitl_plant.faults import add_fault_options
 from sitl_plant.honest import add_honest_options
+from sitl_plant.preview import add_preview_options, preview_settings
 from sitl_plant.sensor_options import add_sensor_options
 
 
@@ -33,6 +34,7 @@ def register(sub: Any) -> None:
     add_sensor_options(p)
     add_honest_options(p)
     add_fault_options(p)
+    add_preview_options(p)
     p.add_argument("--out", type=Path, default=Path("runs/sim"), metavar="DIR",
                    help="output folder (default runs/sim)")
     p.add_argument("--speed", type=float, default=None, metavar="X",
@@ -92,10 +94,12 @@ def _refuse_bad_args(
 
 def check_settings(args: argparse.Namespace) -> None:
     """Add ``--height-mode``'s parameter to ``args.param`` and set ``args.checked_params``
-    (what :func:`gcs_tools.sitl.run` flies with), checked by the processes' own validators;
+    (what :func:`gcs_tools.sitl.run` flies with) and ``args.preview_sensor`` (the forward-
+    looking sensor's settings), checked by the processes' own validators;
     ValueError (a ParamError included) names what is refused."""
     args.param = [*args.param, *(f"{k}={v:g}" for k, v in height_mode_params(args).items())]
     args.checked_params = checked_params(args)
+    args.preview_sensor = preview_settings(args)
 
 
 def flight(args: argparse.Namespace) -> int:
