@@ -240,6 +240,7 @@ class GcsLink:
                                 f"{msg.get_srcComponent()} connected")
             self.last_gcs_heartbeat = now
             self.gcs_connected = True
+            self.vehicle.gcs_heard(now)
 
     def _param_value(self, index: int) -> Any:
         p = TABLE[index]
@@ -450,6 +451,7 @@ class GcsLink:
                 now - self.last_gcs_heartbeat > self._heartbeat_timeout_s:
             self.gcs_connected = False
             self.log.append("ground station link lost (no heartbeat)")
+        self.vehicle.gcs_check(now)  # the GCS failsafe (FS_LONG_ACTN, FS_LONG_TIMEOUT)
         for msg_id, station, exclude in self.rates.due(now):
             try:
                 built = self._build(msg_id)

@@ -10,6 +10,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.gcs_wire import cm_per_s, deg_e7, gps_raw_int, mm
 from autopilot.gnss import HOME_LAT_DEG, HOME_LON_DEG, gnss_fix, track_position
+from autopilot.laws._failsafe import FS_ENVELOPE, FS_HOLD, FS_INS
 from autopilot.mission import mission_current
 from autopilot.vehicle import Vehicle
 from seaskim import modes
@@ -41,12 +42,17 @@ def telemetry_message(v: Vehicle, msg_id: int) -> Any:
                                            base, custom_mode, state, 3)
     if msg_id == M.MAVLINK_MSG_ID_SYS_STATUS:
         sensors = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_LASER_POSITION
-                   | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | M.MAV_SYS_STATUS_SENSOR_GPS)
+                   | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | M.MAV_SYS_STATUS_SENSOR_GPS
+                   | M.MAV_SYS_STATUS_AHRS)
         # No geofence, so never breached: its health bit stays set (as ArduPilot does);
         # MAVProxy's fence module reads a clear GEOFENCE health bit as "fence breach".
         health = (sensors if last else 0) | M.MAV_SYS_STATUS_GEOFENCE
         if last and not last[2].radar_healthy:  # no return; or judged unhealthy (FS_RADAR)
             health &= ~M.MAV_SYS_STATUS_SENSOR_LASER_POSITION
+        if v.failsafe & FS_INS:  # the INS suspect (docs/failsafes.md)
+            health &= ~M.MAV_SYS_STATUS_AHRS
+        if v.failsafe & (FS_ENVELOPE | FS_HOLD):  # the height not controlled as asked
+            health &= ~M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
         # no battery model: voltage UINT16_MAX, current -1, remaining -1 ("not sent")
         return M.MAVLink_sys_status_message(sensors, sensors, health, 0,
                                             UINT16_MAX, -1, -1, 0, 0, 0, 0, 0, 0)

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TextIO, cast
 
+from autopilot.failsafes import rejected_summary
 from autopilot.gcs_link import GcsLink
 from autopilot.gcs_routes import Routed
 from autopilot.laws import LAWS
@@ -99,6 +100,12 @@ def _warm_link(vehicle: Vehicle, steps: CompileSteps) -> None:
     with steps.step("the link codec and the reference"):
         warm_up()
         vehicle.reference.at(0.0)
+
+
+def _rejected(vehicle: Vehicle) -> tuple[int, float]:
+    """The radar returns the controller judged unhealthy (``s.fs``), and the first's time."""
+    fs = vehicle.controller.core()["s"][0]["fs"]
+    return int(fs["rejected"]), float(fs["first_rejected_s"])
 
 
 def compile_ahead(steps: CompileSteps) -> None:
@@ -358,6 +365,7 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
                 "gcs_counters": asdict(gcs.counters), "gcs_peers_refused": peers.refused,
                 "final_mode": vehicle.mode, "radar": vehicle.controller.radar.counts(),
                 **failsafe_summary(vehicle.failsafe_log),
+                **rejected_summary(*_rejected(vehicle)),
                 "signing": {"enabled": gcs.signing, "good": gcs.mav.signing.goodsig_count,
                             "bad_signature": gcs.mav.signing.badsig_count,
                             "rejected": gcs.mav.signing.reject_count}}, indent=2))

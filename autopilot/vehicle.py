@@ -19,8 +19,10 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot import _endpoint
 from autopilot.control import Command, Controller, Debug
+from autopilot.failsafes import FailsafeEvent, GcsLoss, change_texts
+from autopilot.failsafes import failsafe_summary as failsafe_summary  # re-exported
 from autopilot.laws import LAWS
-from autopilot.laws._failsafe import FS_RADAR
+from autopilot.laws._failsafe import FS_GCS
 from autopilot.mission import MissionRunner
 from autopilot.params import ParamSet
 from autopilot.reference import HeightReference, PaperScenario
@@ -95,13 +97,6 @@ class VehicleEvent(NamedTuple):
     severity: int = mavlink.MAV_SEVERITY_INFO
 
 
-class FailsafeEvent(NamedTuple):
-    """A change of the failsafes active (``Debug.failsafe``'s bits) at a time."""
-
-    t_s: float
-    failsafe: int
-
-
 def failsafe_changes(t_s: NDArray[np.float64], failsafe: NDArray[np.float64]
                      ) -> list[FailsafeEvent]:
     """The changes of a flight's ``failsafe`` record column (NaN rows, frames without an
@@ -112,18 +107,6 @@ def failsafe_changes(t_s: NDArray[np.float64], failsafe: NDArray[np.float64]
             out.append(FailsafeEvent(t, int(f)))
             prev = int(f)
     return out
-
-
-def failsafe_summary(changes: list[FailsafeEvent]) -> dict[str, Any]:
-    """summary.json's ``failsafe_events`` (how many times a failsafe began: a change that
-    sets a bit) and ``failsafe_first_s`` (when the first began; None: never)."""
-    n, first, prev = 0, None, 0
-    for e in changes:
-        if e.failsafe & ~prev:
-            n += 1
-            first = e.t_s if first is None else first
-        prev = e.failsafe
-    return {"failsafe_events": n, "failsafe_first_s": first}
 
 
 class CommandRefused(ValueError):
@@ -155,6 +138,10 @@ class Vehicle:
         """The failsafes active after the last step (bits, ``Debug.failsafe``)."""
         self.failsafe_log: list[FailsafeEvent] = []
         """Each change of :attr:`failsafe` (a reset clears it without one)."""
+        self._step_failsafe = 0  # the controller's bits of the last step
+        self._own_failsafe = 0  # the vehicle's own (FS_GCS)
+        self.gcs_loss = GcsLoss()
+        """The GCS failsafe's state (:meth:`gcs_heard`, :meth:`gcs_check`)."""
         self.mission: MissionRunner | None = None  # an uploaded mission: AUTO flies it
 
     @property
@@ -183,7 +170,8 @@ class Vehicle:
         self.reference = self.scenario.reference()
         self.mode = "AUTO"
         self.last = None
-        self.failsafe = 0
+        self.failsafe = self._own_failsafe
+        self._step_failsafe = 0
         if self.mission is not None:
             self.mission.set_current(0)
         self.events.append(VehicleEvent(0.0, "simulation (re)started: controller and "
@@ -197,23 +185,42 @@ class Vehicle:
         ref = self.reference.at(s.t_s)
         cmd, dbg = self.controller.update(s, ref, self.frame_dt_s)
         self.last = (s, cmd, dbg)
-        if dbg.failsafe != self.failsafe:
+        self._step_failsafe = dbg.failsafe
+        if dbg.failsafe | self._own_failsafe != self.failsafe:
             self._failsafe_changed(s.t_s, dbg.failsafe)
         return cmd, dbg
 
     def _failsafe_changed(self, t_s: float, failsafe: int) -> None:
-        """Log a change of the failsafes active and say it (CRITICAL on entry)."""
+        """Log a change of the failsafes active and say it (autopilot/failsafes.py)."""
+        failsafe |= self._own_failsafe
+        if failsafe == self.failsafe:
+            return
         self.failsafe_log.append(FailsafeEvent(t_s, failsafe))
-        p = self.params
-        if failsafe & FS_RADAR and not self.failsafe & FS_RADAR:
-            self.events.append(VehicleEvent(
-                t_s, f"FAILSAFE radar: unhealthy for {p['FS_RADAR_TIMEOUT']:g} s, flying on "
-                     f"the INS, climbing to {p['FS_CLIMB_HGT']:g} m",
-                mavlink.MAV_SEVERITY_CRITICAL))
-        elif self.failsafe & FS_RADAR and not failsafe & FS_RADAR:
-            self.events.append(VehicleEvent(t_s, "radar failsafe cleared",
-                                            mavlink.MAV_SEVERITY_NOTICE))
+        for severity, text in change_texts(self.failsafe, failsafe, self.params):
+            self.events.append(VehicleEvent(t_s, text, severity))
         self.failsafe = failsafe
+
+    def gcs_heard(self, now: float) -> None:
+        """A ground-station heartbeat at wall time ``now`` (the GCS failsafe's clock)."""
+        if self.gcs_loss.heard(now):
+            self._own_failsafe &= ~FS_GCS
+            self._failsafe_changed(self.t_s, self._step_failsafe)
+
+    def gcs_check(self, now: float) -> None:
+        """The GCS failsafe at wall time ``now`` (FS_LONG_ACTN after FS_LONG_TIMEOUT without a
+        ground-station heartbeat, once one was heard): continue, hold (GUIDED at the height
+        commanded now) or climb (GUIDED to FS_CLIMB_HGT; both within ALT_FLOOR/ALT_CEIL)."""
+        action = self.gcs_loss.update(now, self.params)
+        if action is None:
+            return
+        self._own_failsafe |= FS_GCS
+        self._failsafe_changed(self.t_s, self._step_failsafe)
+        p = self.params
+        if action == "hold":  # the height commanded now, as PX4's Hold loiters where it is
+            h = float(self.reference.at(self.t_s)[0])
+            self.command_height(max(p["ALT_FLOOR"], min(h, p["ALT_CEIL"])))
+        elif action == "climb":
+            self.command_height(max(p["ALT_FLOOR"], min(p["FS_CLIMB_HGT"], p["ALT_CEIL"])))
 
     def step_wire(self, values: NDArray[np.float64], reply: NDArray[np.uint8], seq: int,
                   sysid: int, compid: int, key: NDArray[np.uint8] = _codec.NO_KEY,
@@ -260,9 +267,12 @@ class Vehicle:
         """A compiled step ran on this vehicle's arrays: :attr:`last` is built from them; a
         change of the failsafes is logged and said."""
         self._last, self._stepped = None, True
-        failsafe = self.debug_row[_FAILSAFE_COLUMN]
-        if failsafe != self.failsafe:
-            self._failsafe_changed(float(self._decoded[0]), int(failsafe))
+        failsafe = int(self.debug_row[_FAILSAFE_COLUMN])
+        self._step_failsafe = failsafe
+        if self._own_failsafe:  # the record says the vehicle's own bits too
+            self.debug_row[_FAILSAFE_COLUMN] = float(failsafe | self._own_failsafe)
+        if failsafe | self._own_failsafe != self.failsafe:
+            self._failsafe_changed(float(self._decoded[0]), failsafe)
 
     def command_height(self, h_m: float) -> float:
         """Fly to height ``h_m`` above the surface along a smooth quintic (switches to GUIDED).

@@ -135,7 +135,8 @@ def test_the_timeout_and_the_latch() -> None:
     d = _fly(v, 2, None, 4.0)
     assert d[-1].failsafe == 0 and v.events[-1].text == "radar failsafe cleared"
     assert failsafe_summary(v.failsafe_log) == {"failsafe_events": 1,
-                                                "failsafe_first_s": pytest.approx(3.49)}
+                                                "failsafe_first_s": pytest.approx(3.49),
+                                                "failsafe_kinds": "radar:3.49"}
 
 
 def test_the_failsafe_climbs_from_where_it_was_at_its_rate_or_follows_a_higher_reference(
@@ -206,7 +207,8 @@ def test_failsafe_changes_of_a_record_column() -> None:
     f = np.array([0.0, 0.0, 1.0, np.nan, 0.0, 1.0])
     changes = failsafe_changes(t, f)
     assert [(c.t_s, c.failsafe) for c in changes] == [(0.02, 1), (0.04, 0), (0.05, 1)]
-    assert failsafe_summary(changes) == {"failsafe_events": 2, "failsafe_first_s": 0.02}
+    assert failsafe_summary(changes) == {"failsafe_events": 2, "failsafe_first_s": 0.02,
+                                         "failsafe_kinds": "radar:0.02"}
 
 
 def test_the_parameters_are_in_the_table_off_by_default() -> None:

@@ -43,18 +43,34 @@ from numba import literal_unroll, njit
 from numba.core.errors import NumbaExperimentalFeatureWarning
 
 from autopilot.laws import LAWS, N_EXTRA_MAX, _attitude, _failsafe, _shared, _thrust, layout
-from autopilot.laws._failsafe import FS_RADAR, failsafe_reference, failsafe_step, radar_healthy
+from autopilot.laws._failsafe import (
+    FS_ENVELOPE,
+    FS_HOLD,
+    FS_INS,
+    FS_RADAR,
+    PROTECT_MARGIN_RAD,
+    envelope_elevator,
+    envelope_step,
+    failsafe_reference,
+    failsafe_step,
+    ins_step,
+    radar_check,
+)
 from autopilot.laws._shared import (
     SEA_STATE,
     SHARED_STATE,
     Rec,
+    airframe,
+    pitch_law,
     radar_hold,
     radar_store,
+    sat_elevator,
     sea_update,
 )
 from autopilot.laws.base import FAILSAFE_PARAMS, SHARED_PARAMS, Command, Debug, Law
 from seaskim import _kernels
 from seaskim._jit import cache_depends_on
+from seaskim._kernels import channels
 from seaskim.layout import record_fields
 
 LAW_FILES: tuple[str, ...] = tuple(dict.fromkeys(
@@ -145,18 +161,52 @@ def law_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
 
 
 @njit(cache=True)
+def _armed_hold(c: Rec, s: Rec, t_s: float, h_d_m: float, hdot_d_m_s: float
+                ) -> tuple[float, float, bool]:
+    """The radar hold with the failsafe armed: extrapolated for at most FS_HOLD_MAX, then
+    the height it reached held (rate 0); whether it is at that limit."""
+    h, hdot = radar_hold(s, t_s, h_d_m, hdot_d_m_s)
+    hold_max = c.fs.hold_max
+    r = s.radar
+    if hold_max > 0.0 and r.has and t_s - r.t_s > hold_max:
+        return r.h_m + r.hdot_m_s * hold_max, 0.0, True
+    return h, hdot, False
+
+
+@njit(cache=True)
+def _protect(c: Rec, s: Rec, inp: Rec, out: Rec) -> int:
+    """Envelope protection (``_failsafe.envelope_step``) over the law's command: its bit."""
+    alpha = inp.theta_rad - inp.gamma_rad
+    if not envelope_step(s.fs, c.fs.aspd_min, c.fs.aoa_max_rad, c.fs.envl_time, inp.t_s,
+                         inp.dt_s, inp.v_m_s, alpha):
+        return 0
+    out.thrust_n = c.thr_max_n
+    _, _, f_th, g_th = channels(inp.v_m_s, inp.gamma_rad, inp.theta_rad, inp.q_rad_s,
+                                airframe(c))
+    target = inp.gamma_rad + c.fs.aoa_max_rad - PROTECT_MARGIN_RAD
+    elev, _, _ = pitch_law(f_th, g_th, target, inp.theta_rad, inp.q_rad_s, c.bs.a2, c.bs.a4,
+                           0.0, 0.0)
+    out.elevator_rad = sat_elevator(envelope_elevator(out.elevator_rad, elev, g_th),
+                                    c.elev_max_rad)
+    return FS_ENVELOPE
+
+
+@njit(cache=True)
 def control_step(core: np.ndarray) -> None:
     """One control step (module doc): ``core[0].out`` gets the command for the next
     ``inp.dt_s`` seconds and the debug record.
 
     The one radar validity rule (h and hdot finite; with FS_RADAR_ENABLE, healthy:
-    ``_failsafe.radar_healthy``), the hold of a frame without a valid sample, the height
-    mode, the radar failsafe (on the INS, climbing: ``_failsafe``) and the selected law.
+    ``_failsafe.radar_check``), the hold of a frame without a valid sample (armed: at most
+    FS_HOLD_MAX), the height mode, the radar failsafe (on the INS, climbing) and the INS
+    one (on the radar alone: ``_failsafe``), the selected law, then the envelope
+    protection (FS_ENVL_ENABLE).
     In mode mean or clearance (with a finite inertial height ``h_cal_m``; without one the
     step is flown in follow mode) the law tracks the height above the estimated mean
     surface, h_cal - eta_mean (rate V sin(gamma) - eta_mean'), and in clearance mode
     h_d = max(h_cmd, H_MIN + HGT_CLR_K Hs_est) (held: its rates are those of h_cmd or 0);
-    realistic-sea-skimming section 5. The failsafe flies the same, whatever the mode.
+    realistic-sea-skimming section 5. The failsafe flies the same, whatever the mode, the
+    mean surface held still.
     """
     k = core[0]
     c, s, inp, x, out = k.c, k.s, k.inp, k.x, k.out
@@ -166,36 +216,51 @@ def control_step(core: np.ndarray) -> None:
     x.t_s, x.v_m_s, x.gamma_rad = t_s, inp.v_m_s, inp.gamma_rad
     x.theta_rad, x.q_rad_s, x.h_cal_m = inp.theta_rad, inp.q_rad_s, h_cal_m
     x.dt_s, x.valid = inp.dt_s, valid
+    fs = s.fs
     armed = c.fs.radar_enable != 0.0  # the radar failsafe (_failsafe.py): a sample is used
+    bits = 0
     if armed:  # only if healthy
-        valid = radar_healthy(s.fs, s.sea, c.fs.radar_gate, c.mean_tau_s, inp.dt_s, h_m,
-                              hdot_m_s, h_cal_m)
+        valid, ins_ok = radar_check(fs, s.sea, c.fs.radar_gate, c.fs.radar_jump,
+                                    c.fs.radar_tau, c.fs.radar_timeout, c.mean_tau_s, t_s,
+                                    inp.dt_s, h_m, hdot_m_s, h_cal_m,
+                                    inp.v_m_s * math.sin(inp.gamma_rad))
+        ins_step(fs, c.fs.radar_timeout, ins_ok, inp.dt_s)
+        if fs.ins_suspect:
+            bits |= FS_INS
     out.radar_healthy = valid
     mode = c.mode
-    if (mode != 0 or armed) and math.isfinite(h_cal_m):
+    ins = math.isfinite(h_cal_m) and not (armed and fs.ins_suspect)
+    if (mode != 0 or armed) and ins:
         sea = s.sea
         if valid:
             radar_store(s.radar, t_s, h_m, hdot_m_s)
-            sea_update(sea, h_cal_m, h_m, inp.dt_s, c.mean_tau_s, c.var_tau_s)
+            if not (armed and fs.active):  # in the failsafe, the mean surface is held
+                sea_update(sea, h_cal_m, h_m, inp.dt_s, c.mean_tau_s, c.var_tau_s)
             held_h, held_hdot = h_m, hdot_m_s
+        elif armed:
+            held_h, held_hdot, capped = _armed_hold(c, s, t_s, h_d_m, hdot_d_m_s)
+            if capped:
+                bits |= FS_HOLD
         else:  # counted; the estimate is held
             held_h, held_hdot = radar_hold(s, t_s, h_d_m, hdot_d_m_s)
         eta_mean_est, hs_est = sea.eta_mean_m, sea.hs_m
         eta_mean = eta_mean_est if math.isfinite(eta_mean_est) else 0.0
         if armed:
-            failsafe_step(s.fs, c.fs.radar_timeout, valid, t_s, inp.dt_s, h_cal_m - eta_mean)
-        flying_fs = armed and s.fs.active
-        if mode != 0 or flying_fs:  # above the mean surface, on the INS
+            failsafe_step(fs, c.fs.radar_timeout, valid, t_s, inp.dt_s, h_cal_m - eta_mean)
+        flying_fs = armed and fs.active
+        if flying_fs:  # above the mean surface, on the INS, the mean surface held still
+            x.h_m = h_cal_m - eta_mean
+            x.hdot_m_s = inp.v_m_s * math.sin(inp.gamma_rad)
+            h_d_m, hdot_d_m_s, hddot_d_m_s2 = failsafe_reference(
+                fs, c.fs.climb_hgt, c.fs.climb_rate, t_s, h_d_m, hdot_d_m_s, hddot_d_m_s2)
+            bits = (bits | FS_RADAR) & ~FS_HOLD
+        elif mode != 0:  # above the mean surface, on the INS
             x.h_m = h_cal_m - eta_mean
             x.hdot_m_s = inp.v_m_s * math.sin(inp.gamma_rad) - sea.rate_m_s
             if mode == 2:
                 floor = c.h_min_m + c.clr_k * (hs_est if math.isfinite(hs_est) else 0.0)
                 if floor > h_d_m:
                     h_d_m, hdot_d_m_s, hddot_d_m_s2 = floor, 0.0, 0.0
-            if flying_fs:
-                h_d_m, hdot_d_m_s, hddot_d_m_s2 = failsafe_reference(
-                    s.fs, c.fs.climb_hgt, c.fs.climb_rate, t_s, h_d_m, hdot_d_m_s,
-                    hddot_d_m_s2)
         else:  # follow mode, the failsafe armed: the estimator runs beside it
             x.h_m, x.hdot_m_s = held_h, held_hdot
         x.h_d_m, x.hdot_d_m_s, x.hddot_d_m_s2 = h_d_m, hdot_d_m_s, hddot_d_m_s2
@@ -204,22 +269,30 @@ def control_step(core: np.ndarray) -> None:
         out.eta_est_m = sea.eta_m
         out.eta_mean_m = eta_mean_est
         out.hs_est_m = hs_est
-        out.failsafe = FS_RADAR if flying_fs else 0
+        if c.fs.envl_enable != 0.0:
+            bits |= _protect(c, s, inp, out)
+        out.failsafe = bits
         return
     if valid:
         radar_store(s.radar, t_s, h_m, hdot_m_s)
         x.h_m, x.hdot_m_s = h_m, hdot_m_s
+    elif armed:
+        x.h_m, x.hdot_m_s, capped = _armed_hold(c, s, t_s, h_d_m, hdot_d_m_s)
+        if capped:
+            bits |= FS_HOLD
     else:
         x.h_m, x.hdot_m_s = radar_hold(s, t_s, h_d_m, hdot_d_m_s)
-    if armed:  # no INS: the failsafe cannot fly on it, the timer runs
-        failsafe_step(s.fs, c.fs.radar_timeout, valid, t_s, inp.dt_s, _NAN)
+    if armed:  # no INS (or a suspect one): the failsafe cannot fly on it, the timer runs
+        failsafe_step(fs, c.fs.radar_timeout, valid, t_s, inp.dt_s, _NAN)
     x.h_d_m, x.hdot_d_m_s, x.hddot_d_m_s2 = h_d_m, hdot_d_m_s, hddot_d_m_s2
     law_step(c, s, x, out)
     out.height_mode = 0
     out.eta_est_m = _NAN
     out.eta_mean_m = _NAN
     out.hs_est_m = _NAN
-    out.failsafe = 0
+    if c.fs.envl_enable != 0.0:
+        bits |= _protect(c, s, inp, out)
+    out.failsafe = bits
 
 
 # ---- state: fresh, reset, entry rules (Python) --------------------------------------------

@@ -96,7 +96,8 @@ class Debug(NamedTuple):
     hs_est_m: float = math.nan
     """Its estimated significant height 4 std(eta) (NaN in follow mode)."""
     failsafe: int = 0
-    """The failsafes active (bits: 1 the radar failsafe, autopilot/laws/_failsafe.py)."""
+    """The failsafes active (bits, autopilot/laws/_failsafe.py: 1 radar, 2 envelope, 4 GCS
+    link (the vehicle's), 8 the radar hold at its limit, 16 INS)."""
     radar_healthy: bool = True
     """The radar sample was used: a return, and with FS_RADAR_ENABLE healthy."""
 
@@ -117,21 +118,52 @@ SHARED_PARAMS: tuple[Param, ...] = (
 """Rows read by the shared backstepping, pitch law and NDO (before the laws' own rows)."""
 
 FAILSAFE_PARAMS: tuple[Param, ...] = (
-    # The radar failsafe (autopilot/laws/_failsafe.py, docs/failsafes.md), ArduPlane's FS_*
-    # style; off by default until a campaign has counted its false alarms (issue 24 item 3).
+    # The failsafes (autopilot/laws/_failsafe.py, autopilot/failsafes.py, docs/failsafes.md),
+    # in ArduPlane's FS_* style; each off by default (every flight as before, bit for bit).
     _P("FS_RADAR_ENABLE", "", 0, 1, 0,
-       "Radar failsafe: 1 = judge each radar sample (a return, not frozen, within "
-       "FS_RADAR_GATE + Hs_est of the mean surface the INS and sea estimator give) and, "
-       "unhealthy for FS_RADAR_TIMEOUT, fly on the INS and climb to FS_CLIMB_HGT", integer=True),
+       "Radar failsafe: 1 = judge each radar sample (a return, not frozen, its height within "
+       "FS_RADAR_JUMP of its own rate integrated, and the INS within FS_RADAR_GATE + Hs_est "
+       "of the mean surface) and, unhealthy for FS_RADAR_TIMEOUT, fly on the INS and climb "
+       "to FS_CLIMB_HGT; an INS outside the gate of a self-consistent radar for "
+       "FS_RADAR_TIMEOUT: fly on the radar alone; the hold limited to FS_HOLD_MAX",
+       integer=True),
     _P("FS_RADAR_TIMEOUT", "s", 0.05, 30.0, 0.5,
        "Radar failsafe: how long the radar may be unhealthy (its hold extrapolating) before "
-       "the failsafe"),
+       "the failsafe; and the INS outside the gate before it is suspect"),
     _P("FS_RADAR_GATE", "m", 0.1, 100.0, 2.0,
        "Radar failsafe: a sample whose wave h_cal - h is more than this + Hs_est from the "
-       "estimated mean surface is unhealthy"),
+       "estimated mean surface makes the INS (or, with a rate test failing, the radar) suspect"),
+    _P("FS_RADAR_JUMP", "m", 0.05, 100.0, 1.0,
+       "Radar failsafe: a sample more than this from the height its own rate channel "
+       "predicts (bias step, spike, drift) is unhealthy"),
+    _P("FS_RADAR_TAU", "s", 0.1, 1000.0, 30.0,
+       "Radar failsafe: the rate-channel prediction's correction time (a drift of r m/s is "
+       "seen as r x this m)"),
+    _P("FS_HOLD_MAX", "s", 0.0, 60.0, 2.0,
+       "Radar failsafe armed: the longest the radar hold extrapolates the last sample at its "
+       "rate (then holds its height); 0: no limit"),
     _P("FS_CLIMB_HGT", "m", 2.0, 500.0, 30.0,
-       "Radar failsafe: the height above the estimated mean surface it climbs to on the INS"),
+       "Radar failsafe: the height above the estimated mean surface it climbs to on the INS; "
+       "GCS failsafe climb: the height it commands"),
     _P("FS_CLIMB_RATE", "m/s", 0.1, 20.0, 2.0, "Radar failsafe: its climb rate"),
+    _P("FS_ENVL_ENABLE", "", 0, 1, 0,
+       "Envelope protection: 1 = below FS_ASPD_MIN or above FS_AOA_MAX for FS_ENVL_TIME, "
+       "full thrust and the nose no higher than gamma + FS_AOA_MAX - 2 deg (Eq. 13)",
+       integer=True),
+    _P("FS_ASPD_MIN", "m/s", 5.0, 40.0, 19.0,
+       "Envelope protection: the lowest airspeed before it acts (the plant stalls below 18)"),
+    _P("FS_AOA_MAX", "deg", 1.0, 20.0, 12.0,
+       "Envelope protection: the highest angle of attack theta - gamma before it acts (the "
+       "plant stalls above 12 of its own, with the wind)"),
+    _P("FS_ENVL_TIME", "s", 0.0, 10.0, 0.25,
+       "Envelope protection: how long the airspeed or AoA must be beyond its limit on end"),
+    _P("FS_LONG_ACTN", "", 0, 2, 0,
+       "GCS failsafe action after FS_LONG_TIMEOUT without a ground-station heartbeat: "
+       "0 continue, 1 hold (GUIDED at the height commanded now), 2 climb to FS_CLIMB_HGT",
+       integer=True),
+    _P("FS_LONG_TIMEOUT", "s", 1.0, 300.0, 20.0,
+       "GCS failsafe: seconds (wall clock) without a ground-station heartbeat, once one was "
+       "heard, before it acts"),
 )
 """Rows of the failsafes (read by the controller's step, ``c.fs``)."""
 

@@ -8,9 +8,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from autopilot.failsafes import FAILSAFES_ON
+from autopilot.params import ParamSet
 from autopilot.reference import PaperScenario
 from gcs_tools.commands.options import add_sea_options, height_mode_params
 from gcs_tools.flight import FlightSpec, fly
+from gcs_tools.sitl.settings import param_overrides
 from seaskim.outcomes import ExitCode, Outcome
 from sitl_plant.faults import add_fault_options
 from sitl_plant.honest import add_honest_options
@@ -25,6 +28,11 @@ def register(sub: Any) -> None:
     add_sensor_options(p)
     add_honest_options(p)
     add_fault_options(p)
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="autopilot parameter override (repeatable; docs/parameters.md)")
+    p.add_argument("--failsafes", action="store_true",
+                   help="arm the failsafes (FS_RADAR_ENABLE=1, FS_ENVL_ENABLE=1: "
+                        "docs/failsafes.md); --param overrides them")
     p.add_argument("--json", type=Path, help="write the summary as JSON here")
     p.set_defaults(func=run)
 
@@ -35,8 +43,16 @@ def spec_from_args(args: argparse.Namespace) -> FlightSpec:
                       encounter=args.encounter, seed=args.seed,
                       scenario=PaperScenario(duration_s=args.duration),
                       physics_rate_hz=args.physics_rate,
-                      params=tuple(height_mode_params(args).items())).with_sensors(sensors).with_honest(
+                      params=tuple(_params(args).items())).with_sensors(sensors).with_honest(
         args).with_faults(args)
+
+
+def _params(args: argparse.Namespace) -> dict[str, float]:
+    """The overrides of --height-mode, --failsafes and --param (checked: ValueError)."""
+    params = height_mode_params(args) | (dict(FAILSAFES_ON) if args.failsafes else {})
+    params |= param_overrides(args.param)
+    ParamSet(params)
+    return params
 
 
 def run(args: argparse.Namespace) -> int:
@@ -60,7 +76,10 @@ def run(args: argparse.Namespace) -> int:
           f"H_MIN); outside the envelope {100 * m['envelope_excursion_frac']:.2f} %")
     if m["failsafe_events"]:
         print(f"  failsafe: {m['failsafe_events']} time(s), first at "
-              f"{m['failsafe_first_s']:.2f} s")
+              f"{m['failsafe_first_s']:.2f} s ({m['failsafe_kinds'].replace(';', ', ')})")
+    if m["radar_rejected"]:
+        print(f"  radar: {m['radar_rejected']} return(s) judged unhealthy, the first at "
+              f"{m['radar_rejected_first_s']:.2f} s")
     for f in result.faults:
         when = ("never active" if f["first_s"] is None
                 else f"active {f['first_s']:.2f}-{f['last_s']:.2f} s")

@@ -246,7 +246,8 @@ def write_table(rows: Sequence[Row], out: Path) -> list[Path]:
              "cruise_speed_m_s": pa.float64(), "physics_rate_hz": pa.float64(),
              "sensor_rate_hz": pa.float64(), "n_wave_components": pa.int64(),
              "turbulence": pa.string(), "failsafe_events": pa.int64(),
-             "failsafe_first_s": pa.float64()}
+             "failsafe_first_s": pa.float64(), "failsafe_kinds": pa.string(),
+             "radar_rejected": pa.int64(), "radar_rejected_first_s": pa.float64()}
     types |= {k: pa.float64() for k in (*PLANT_ROW_KEYS, *SEA_METRIC_KEYS)
               if k not in types}
     schema = pa.schema([(k, types.get(k, pa.string())) for k in ROW_KEYS])

@@ -8,6 +8,7 @@ and through ``gcs sim`` with the same seed give the same trajectory.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -16,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from autopilot.control import Controller
+from autopilot.failsafes import rejected_summary
 from autopilot.vehicle import LAW_FIELDS, failsafe_changes, failsafe_summary
 from gcs_tools.flight.loop import N_NAMED, ROW, STATUS_OUTCOMES, fly_frames
 from gcs_tools.flight.metrics import flight_metrics
@@ -44,7 +46,15 @@ class FlightResult:
                               hold_from_s=spec.scenario.descent_end_s,
                               h_min_m=spec.param_set()["H_MIN"]) | {
             "wall_time_s": self.wall_time_s, "steps": self.steps} | failsafe_summary(
-            failsafe_changes(self.series["t_s"], self.series["failsafe"]))
+            failsafe_changes(self.series["t_s"], self.series["failsafe"])) | rejected_summary(
+            *rejected_frames(self.series))
+
+
+def rejected_frames(series: dict[str, NDArray[np.float64]]) -> tuple[int, float]:
+    """The returns judged unhealthy (a return, ``radar_valid``, not used, ``radar_healthy``
+    0) and the first one's time (NaN: none)."""
+    rejected = np.flatnonzero((series["radar_valid"] == 1.0) & (series["radar_healthy"] == 0.0))
+    return len(rejected), float(series["t_s"][rejected[0]]) if len(rejected) else math.nan
 
 
 def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:

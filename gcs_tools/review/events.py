@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any
 
+from autopilot.failsafes import change_texts
 from autopilot.reference import PaperScenario
+from autopilot.vehicle import failsafe_changes
 from gcs_tools.review.plots import Event
 from seaskim.outcomes import Outcome
 
@@ -45,6 +47,26 @@ def flight_events(scenario: PaperScenario, t_end_s: float, outcome: str,
     ev.append((t_end_s, "INFO" if outcome == Outcome.COMPLETED else "ERROR", text))
     ev.extend(extra)
     return sorted(ev, key=lambda e: e[0])
+
+
+_LEVELS = {0: "EMERGENCY", 1: "ALERT", 2: "CRITICAL", 3: "ERROR", 4: "WARNING", 5: "NOTICE",
+           6: "INFO", 7: "DEBUG"}  # MAV_SEVERITY's names, as the tlog's events have them
+
+
+def failsafe_events(series: Mapping[str, Any], params: Mapping[str, float],
+                    events: Iterable[Event] = ()) -> list[Event]:
+    """The event lane's failsafe rows from a flight's ``failsafe`` column (each began and
+    ended, with the vehicle's STATUSTEXT: autopilot/failsafes.py); none if ``events``
+    already has the vehicle's own (a two-process flight's tlog)."""
+    if "failsafe" not in series or any("FAILSAFE" in text for _, _, text in events):
+        return []
+    out: list[Event] = []
+    prev = 0
+    for change in failsafe_changes(series["t_s"], series["failsafe"]):
+        out += [(change.t_s, _LEVELS.get(sev, "INFO"), text)
+                for sev, text in change_texts(prev, change.failsafe, params)]
+        prev = change.failsafe
+    return out
 
 
 def mode_changes(scenario: PaperScenario, t_end_s: float, outcome: str,

@@ -12,10 +12,16 @@ import numpy as np
 import rerun as rr
 from numpy.typing import NDArray
 
+from autopilot.params import ParamSet
 from autopilot.reference import PaperScenario
 from gcs_tools.flight import FlightResult, FlightSpec
 from gcs_tools.review.blueprint import review_blueprint
-from gcs_tools.review.events import flight_events, mode_changes, scheduled_events
+from gcs_tools.review.events import (
+    failsafe_events,
+    flight_events,
+    mode_changes,
+    scheduled_events,
+)
 from gcs_tools.review.plots import (
     APP_ID,
     LIMITS,
@@ -339,6 +345,8 @@ def log_flight(rec: rr.RecordingStream, series: Series, spec: FlightSpec | None,
     log.begin(run_properties(spec, source, summary))
     for batch in _batches(series, batch_s):
         log.log_series(batch)
+    params = spec.param_set() if spec is not None else ParamSet()
+    events = [*events, *failsafe_events(series, params, events)]
     finish_flight(log, spec, outcome, summary, events)
     return log
 

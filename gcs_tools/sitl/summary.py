@@ -86,6 +86,9 @@ def summarise(args: argparse.Namespace, out: Path, plant_code: int | None,
         "faults": plant_sum.get("faults", []),
         "failsafe_events": ap_sum.get("failsafe_events", 0),
         "failsafe_first_s": ap_sum.get("failsafe_first_s"),
+        "failsafe_kinds": ap_sum.get("failsafe_kinds", ""),
+        "radar_rejected": ap_sum.get("radar_rejected", 0),
+        "radar_rejected_first_s": ap_sum.get("radar_rejected_first_s"),
         "outcome": outcome,
     }
     summary["diverged"] = outcome != Outcome.COMPLETED
