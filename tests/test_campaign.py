@@ -173,7 +173,8 @@ def test_campaign_metrics_equal_a_direct_flight(clean: dict[str, Any]) -> None:
             if isinstance(value, float) and math.isnan(value):
                 # the metrics after the descent (at 120 s) of a 30 s flight
                 assert key in ("level_flight_rmse_m", "min_clearance_m",
-                               "below_clearance_frac", "mean_surface_rmse_m") and math.isnan(
+                               "below_clearance_frac", "mean_surface_rmse_m",
+                               "cmd_error_max_m", "cmd_error_over_10m_s") and math.isnan(
                                    row[key]), key
             elif key != "wall_time_s":
                 assert row[key] == value, key

@@ -69,7 +69,8 @@ def test_json_metrics_equal_a_direct_flight(tiny: dict[str, Any]) -> None:
         if isinstance(value, float) and math.isnan(value):
             # after the descent (at 120 s) of a 60 s flight; strict JSON writes null
             assert key in ("level_flight_rmse_m", "min_clearance_m",
-                           "below_clearance_frac", "mean_surface_rmse_m") and run[key] is None, key
+                           "below_clearance_frac", "mean_surface_rmse_m",
+                           "cmd_error_max_m", "cmd_error_over_10m_s") and run[key] is None, key
         elif key != "wall_time_s":
             assert run[key] == value, key
     assert run["measured_hs_m"] == float(4.0 * np.std(result.series["eta_m"]))

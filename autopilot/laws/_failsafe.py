@@ -14,7 +14,9 @@ Each is armed by its parameter (every one off by default: every flight as before
   steady) all break it; a radar whose height and rate agree cannot be told wrong by it.
   Then, once the estimator's mean window is full, the wave the sample implies, h_cal - h,
   must lie within FS_RADAR_GATE + Hs_est of the estimated mean surface: a self-consistent
-  sample outside it makes the *INS* the suspect (the radar is still used).
+  sample outside it makes the *INS* the suspect (the radar is still used), unless the radar
+  failsafe already flies (a failed radar, consistent again after its prediction restarted,
+  is not evidence against the INS).
 - **the radar failsafe** (:func:`failsafe_step`): unhealthy for FS_RADAR_TIMEOUT on end,
   with a trusted INS height: latched (until a reset or FS_RADAR_ENABLE 0). The height loop
   then tracks h_cal - eta_mean (the mean surface as last estimated, held still: its rate 0
@@ -142,7 +144,8 @@ def radar_check(fs: Record, sea: Record, gate_m: float, jump_m: float, tau_s: fl
         if not math.isfinite(fs.first_rejected_s):
             fs.first_rejected_s = t_s
         return False, ins_ok
-    if ins_ok and math.isfinite(h_cal_m) and sea.n * dt_s >= mean_tau_s:  # the window is full
+    if ins_ok and not fs.active and math.isfinite(h_cal_m) and sea.n * dt_s >= mean_tau_s:
+        # the window full, the radar not already failed: a radar consistent with its rate
         hs = sea.hs_m if math.isfinite(sea.hs_m) else 0.0
         if abs((h_cal_m - h_m) - sea.eta_mean_m) > gate_m + hs:
             return True, False

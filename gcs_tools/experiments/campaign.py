@@ -71,7 +71,8 @@ SERIES_SIGNALS: tuple[str, ...] = (
 ROW_KEYS: tuple[str, ...] = (
     "key", "controller", "sea_state", "preset", "encounter", "seed", "scenario", "height_mode",
     "duration_s", "initial_h_m", "final_h_m", "cruise_s", "descent_s", "cruise_speed_m_s",
-    "physics_rate_hz", "sensor_rate_hz", *PLANT_ROW_KEYS, "faults", *METRIC_KEYS, "error",
+    "physics_rate_hz", "sensor_rate_hz", *PLANT_ROW_KEYS, "faults", "params", *METRIC_KEYS,
+    "error",
     "session", "worker",
 )
 """Columns of the results table, in order."""
@@ -97,7 +98,8 @@ def spec_row(flight: CampaignFlight) -> Row:
             "ins_noise_m": s.ins.h_noise_std_m, "ins_vz_noise_m_s": s.ins.vz_noise_std_m_s,
             "ins_bias_drift_m_sqrt_s": s.ins.h_bias_drift_m_sqrt_s,
             "wave_cutoff_fp": s.wave_cutoff_fp, "n_wave_components": s.n_wave_components,
-            **_honest_row(s), "faults": " ".join(f.text() for f in s.faults)}
+            **_honest_row(s), "faults": " ".join(f.text() for f in s.faults),
+            "params": " ".join(f"{k}={v:g}" for k, v in s.params if k != "HGT_MODE")}
 
 
 def _honest_row(spec: FlightSpec) -> Row:
@@ -247,7 +249,8 @@ def write_table(rows: Sequence[Row], out: Path) -> list[Path]:
              "sensor_rate_hz": pa.float64(), "n_wave_components": pa.int64(),
              "turbulence": pa.string(), "failsafe_events": pa.int64(),
              "failsafe_first_s": pa.float64(), "failsafe_kinds": pa.string(),
-             "radar_rejected": pa.int64(), "radar_rejected_first_s": pa.float64()}
+             "radar_rejected": pa.int64(), "radar_rejected_first_s": pa.float64(),
+             "cmd_error_max_m": pa.float64(), "cmd_error_over_10m_s": pa.float64()}
     types |= {k: pa.float64() for k in (*PLANT_ROW_KEYS, *SEA_METRIC_KEYS)
               if k not in types}
     schema = pa.schema([(k, types.get(k, pa.string())) for k in ROW_KEYS])

@@ -15,7 +15,7 @@ from typing import Any
 
 import tomli_w
 
-from autopilot.params import CONTROLLERS, HEIGHT_MODES
+from autopilot.params import CONTROLLERS, HEIGHT_MODES, ParamSet
 from autopilot.reference import PaperScenario
 from gcs_tools.flight import FlightSpec
 from sitl_plant.faults import parse_faults
@@ -149,6 +149,9 @@ class Scenario:
     physics_rate_hz: float = 100.0
     sensor_rate_hz: float = 100.0
     plant: PlantOptions = field(default_factory=PlantOptions)
+    params: tuple[tuple[str, float], ...] = ()
+    """Autopilot parameter overrides of its flights (``params = {FS_RADAR_ENABLE = 1}``;
+    docs/parameters.md), after the height mode's."""
 
 
 @dataclass(frozen=True)
@@ -257,7 +260,7 @@ def flights(spec: CampaignSpec) -> list[CampaignFlight]:
                                             cruise_speed_m_s=sc.cruise_speed_m_s,
                                             physics_rate_hz=sc.physics_rate_hz,
                                             sensor_rate_hz=sc.sensor_rate_hz,
-                                            params=mode_params(mode))
+                                            params=mode_params(mode) + sc.params)
                             fs = sc.plant.apply(fs)
                             out.append(CampaignFlight(flight_key(fs, sc.name), sc.name, fs))
     return out
@@ -284,14 +287,27 @@ def _seeds(value: Any) -> tuple[int, ...]:
 
 
 def _scenario(table: Mapping[str, Any], default_name: str, plant: PlantOptions) -> Scenario:
-    known = _SCENARIO_FIELDS | _FLIGHT_FIELDS | _PLANT_FIELDS | {"name"}
+    known = _SCENARIO_FIELDS | _FLIGHT_FIELDS | _PLANT_FIELDS | {"name", "params"}
     unknown = set(table) - known
     if unknown:
         raise ValueError(f"unknown scenario keys {sorted(unknown)}; known: {sorted(known)}")
     profile = PaperScenario(**{k: float(v) for k, v in table.items() if k in _SCENARIO_FIELDS})
     flight = {k: float(v) for k, v in table.items() if k in _FLIGHT_FIELDS}
     return Scenario(name=str(table.get("name", default_name)), profile=profile,
-                    plant=plant_options(table, plant), **flight)
+                    plant=plant_options(table, plant), params=_params(table.get("params", {})),
+                    **flight)
+
+
+def _params(table: Any) -> tuple[tuple[str, float], ...]:
+    """A scenario's ``params`` table, checked as the autopilot checks them (ValueError)."""
+    if not isinstance(table, Mapping):
+        raise ValueError(f"params must be a table of NAME = value, got {table!r}")
+    bad = [v for v in table.values() if isinstance(v, bool) or not isinstance(v, int | float)]
+    if bad:
+        raise ValueError(f"params: {bad[0]!r} is not a number")
+    out = tuple((str(k), float(v)) for k, v in table.items())
+    ParamSet(dict(out))  # ranges and names (ParamError is a ValueError)
+    return out
 
 
 def spec_from_mapping(doc: Mapping[str, Any]) -> CampaignSpec:
@@ -355,5 +371,6 @@ def spec_to_toml(spec: CampaignSpec) -> str:
         {"name": sc.name} | {f.name: getattr(sc.profile, f.name) for f in fields(PaperScenario)}
         | {k: getattr(sc, k) for k in sorted(_FLIGHT_FIELDS)}
         | {f.name: getattr(sc.plant, f.name) for f in fields(PlantOptions)
-           if getattr(sc.plant, f.name) not in (None, ())} for sc in spec.scenarios]
+           if getattr(sc.plant, f.name) not in (None, ())}
+        | ({"params": dict(sc.params)} if sc.params else {}) for sc in spec.scenarios]
     return tomli_w.dumps(doc)

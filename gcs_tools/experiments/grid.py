@@ -28,7 +28,7 @@ METRIC_KEYS: tuple[str, ...] = (
     "accuracy", "rmse_m", "max_error_m", "thrust_saturated_frac", "elevator_saturated_frac",
     "sim_time_s", "diverged", "outcome", "wall_time_s", "steps", "measured_hs_m",
     *SEA_METRIC_KEYS, "failsafe_events", "failsafe_first_s", "failsafe_kinds",
-    "radar_rejected", "radar_rejected_first_s",
+    "radar_rejected", "radar_rejected_first_s", "cmd_error_max_m", "cmd_error_over_10m_s",
 )
 """What a flight adds to its row (FlightResult.metrics: Tables 5-7 and the sea metrics, plus
 the measured Hs, and the failsafes: how many began, when the first did)."""

@@ -51,7 +51,7 @@ RUN_METRICS: tuple[str, ...] = (
     "accuracy", "rmse_m", "max_error_m", "thrust_saturated_frac", "elevator_saturated_frac",
     "sim_time_s", "diverged", "outcome", "wall_time_s", "steps", *SEA_METRIC_KEYS,
     "failsafe_events", "failsafe_first_s", "failsafe_kinds", "radar_rejected",
-    "radar_rejected_first_s",
+    "radar_rejected_first_s", "cmd_error_max_m", "cmd_error_over_10m_s",
 )
 """A run object's metrics (after what was flown and the measured Hs), the sea metrics last."""
 

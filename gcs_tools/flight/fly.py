@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,6 +19,7 @@ from numpy.typing import NDArray
 
 from autopilot.control import Controller
 from autopilot.failsafes import rejected_summary
+from autopilot.laws._failsafe import FS_RADAR
 from autopilot.vehicle import LAW_FIELDS, failsafe_changes, failsafe_summary
 from gcs_tools.flight.loop import N_NAMED, ROW, STATUS_OUTCOMES, fly_frames
 from gcs_tools.flight.metrics import flight_metrics
@@ -47,7 +49,8 @@ class FlightResult:
                               h_min_m=spec.param_set()["H_MIN"]) | {
             "wall_time_s": self.wall_time_s, "steps": self.steps} | failsafe_summary(
             failsafe_changes(self.series["t_s"], self.series["failsafe"])) | rejected_summary(
-            *rejected_frames(self.series))
+            *rejected_frames(self.series)) | command_error(
+            self.series, spec.scenario.descent_end_s, spec.param_set())
 
 
 def rejected_frames(series: dict[str, NDArray[np.float64]]) -> tuple[int, float]:
@@ -55,6 +58,43 @@ def rejected_frames(series: dict[str, NDArray[np.float64]]) -> tuple[int, float]
     0) and the first one's time (NaN: none)."""
     rejected = np.flatnonzero((series["radar_valid"] == 1.0) & (series["radar_healthy"] == 0.0))
     return len(rejected), float(series["t_s"][rejected[0]]) if len(rejected) else math.nan
+
+
+COMMAND_GAP_M = 10.0
+"""``cmd_error_over_10m_s``: the time the aircraft is more than this from its command."""
+
+
+def command_error(series: dict[str, NDArray[np.float64]], hold_from_s: float,
+                  params: Mapping[str, float]) -> dict[str, float]:
+    """How far the aircraft is from the height it was commanded after the descent (issue
+    24's "no flight more than 10 m from its commanded height for long"): in follow mode the
+    true height above the local surface against the reference; in modes mean and clearance
+    the true INS height above the mean surface (MSL) against it; in the radar failsafe the
+    true INS height against the failsafe's climb (``_failsafe.failsafe_reference`` again,
+    from its entry's INS height above the mean surface as estimated then, at FS_CLIMB_RATE
+    to FS_CLIMB_HGT, or the reference where higher). ``cmd_error_max_m`` and
+    ``cmd_error_over_10m_s`` (the time beyond :data:`COMMAND_GAP_M`); NaN: no frame after
+    the descent."""
+    t = series["t_s"]
+    hold = t >= hold_from_s
+    if not hold.any():
+        return {"cmd_error_max_m": math.nan, "cmd_error_over_10m_s": math.nan}
+    fs = (np.nan_to_num(series["failsafe"]).astype(np.int64) & FS_RADAR) != 0
+    h_cmd = series["h_d_m"].copy()
+    if fs.any():
+        k0 = int(np.argmax(fs))
+        mean0 = series["eta_mean_m"][k0]
+        h0 = series["h_cal_m"][k0] - (mean0 if math.isfinite(mean0) else 0.0)
+        climb, rate = params["FS_CLIMB_HGT"], params["FS_CLIMB_RATE"]
+        ramp = h0 + rate * (t - t[k0]) if h0 < climb else np.full(len(t), h0)
+        fs_cmd = np.minimum(ramp, climb) if h0 < climb else ramp
+        h_cmd = np.where(fs, np.maximum(fs_cmd, h_cmd), h_cmd)
+    on_mean = (series["height_mode"] != 0) | fs
+    flown = np.where(on_mean, series["h_cal_m"], series["h_m"])
+    err = np.abs(flown - h_cmd)[hold]
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    return {"cmd_error_max_m": float(np.nanmax(err)),
+            "cmd_error_over_10m_s": float(np.count_nonzero(err > COMMAND_GAP_M) * dt)}
 
 
 def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
