@@ -6,7 +6,11 @@ the review's event lane)."""
 
 from __future__ import annotations
 
+import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -276,3 +280,23 @@ def test_the_parameters_are_settable_in_flight_and_off_by_default() -> None:
     v.params.set("FS_RADAR_JUMP", 0.05)
     d = _fly(v, 3, 1.0, h=15.5)
     assert not d[0].radar_healthy
+
+
+# --- the command line -----------------------------------------------------------------------
+def test_gcs_fly_arms_them_and_names_what_began(tmp_path: Path) -> None:
+    """`gcs fly --failsafes` on the issue's --radar-dropout 0.99 flight: the radar failsafe
+    at 0.49 s, the flight near its command; a bad --param is a usage error, no traceback."""
+    base = [sys.executable, "-m", "gcs_tools", "fly", "--preset", "realistic", "--controller",
+            "ndoab-lift", "--encounter", "head", "--sea-state", "5", "--duration", "200",
+            "--radar-dropout", "0.99"]
+    r = subprocess.run([*base, "--failsafes", "--json", str(tmp_path / "m.json")],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "failsafe: " in r.stdout and "radar:0.49" in r.stdout
+    m = json.loads((tmp_path / "m.json").read_text())
+    assert m["outcome"] == "completed" and m["failsafe_kinds"].startswith("radar:0.49")
+    assert m["cmd_error_max_m"] < 5.0 and m["cmd_error_over_10m_s"] == 0.0
+    for bad in (["--param", "FS_NOPE=1"], ["--param", "FS_RADAR_ENABLE=3"],
+                ["--param", "FS_HOLD_MAX"]):
+        r = subprocess.run([*base, *bad], capture_output=True, text=True, timeout=600)
+        assert r.returncode == 2 and "Traceback" not in r.stderr and "error" in r.stderr, bad

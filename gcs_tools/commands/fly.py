@@ -76,7 +76,9 @@ def run(args: argparse.Namespace) -> int:
           f"H_MIN); outside the envelope {100 * m['envelope_excursion_frac']:.2f} %")
     if m["failsafe_events"]:
         print(f"  failsafe: {m['failsafe_events']} time(s), first at "
-              f"{m['failsafe_first_s']:.2f} s ({m['failsafe_kinds'].replace(';', ', ')})")
+              f"{m['failsafe_first_s']:.2f} s ({m['failsafe_kinds'].replace(';', ', ')}); "
+              f"after the descent at most {m['cmd_error_max_m']:.2f} m from the height "
+              "commanded (the failsafe's climb included)")
     if m["radar_rejected"]:
         print(f"  radar: {m['radar_rejected']} return(s) judged unhealthy, the first at "
               f"{m['radar_rejected_first_s']:.2f} s")
