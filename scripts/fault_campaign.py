@@ -143,6 +143,10 @@ def _detection(row: dict[str, Any], kind: str, onset: float) -> float | None:
     return t - onset if t is not None and t >= onset else None
 
 
+def _finite(x: Any) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
 def _fmt(x: float | None, spec: str = ".2f") -> str:
     return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
 
@@ -156,9 +160,11 @@ def _pct(values: list[float], q: float) -> float | None:
 
 def report_faulty(rows: list[dict[str, Any]]) -> str:
     cells: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    errors: dict[str, int] = defaultdict(int)
     for r in rows:
         kind, onset, _, arm = _parts(r["scenario"])
-        if r["outcome"] == "error":
+        if r["outcome"] == "error":  # not flown (a headwind it cannot fly into)
+            errors[(r.get("error") or "")[:60]] += 1
             continue
         if r["sim_time_s"] < onset:  # ended (a gust stall) before its fault began
             cells[(kind, arm + "#early")].append(r)
@@ -176,12 +182,12 @@ def report_faulty(rows: list[dict[str, Any]]) -> str:
             if not rs:
                 continue
             out = [r["outcome"] for r in rs]
-            clr = [r["min_clearance_m"] for r in rs if r.get("min_clearance_m") is not None]
+            clr = [r["min_clearance_m"] for r in rs if _finite(r.get("min_clearance_m"))]
             det = [d for d in (_detection(r, kind, r["_onset"]) for r in rs) if d is not None]
             before = sum(1 for r in rs if any(
                 t < r["_onset"] for k, t in _kinds(r.get("failsafe_kinds")).items()
                 if k in ("radar", "ins")))
-            cmd = [r["cmd_error_max_m"] for r in rs if r.get("cmd_error_max_m") is not None]
+            cmd = [r["cmd_error_max_m"] for r in rs if _finite(r.get("cmd_error_max_m"))]
             far = sum(1 for r in rs if (r.get("cmd_error_over_10m_s") or 0.0) > 2.0)
             lines.append(
                 f"| {kind} | {arm} | {len(rs)} ({early}) | {out.count('impact')} | "
@@ -191,14 +197,18 @@ def report_faulty(rows: list[dict[str, Any]]) -> str:
                 f"{_fmt(statistics.median(det)) if det else '-'}, {_fmt(max(det) if det else None)}"
                 f" | {before if arm != 'off' else '-'} | {_fmt(_pct(cmd, 0.95), '.1f')}, "
                 f"{_fmt(max(cmd) if cmd else None, '.1f')} | {far} |")
+    lines += [f"\nnot flown: {n} ({e}...)" for e, n in errors.items()]
     return "\n".join(lines)
 
 
 def report_clean(rows: list[dict[str, Any]]) -> str:
     by_arm: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    errors = 0
     for r in rows:
         if r["outcome"] != "error":
             by_arm[r["scenario"].rsplit("-", 1)[1]].append(r)
+        else:
+            errors += 1
     lines = ["| arm | flights | completed | envelope | impact | sensor failsafes (radar, "
              "INS) | radar returns rejected | envelope protections (flights) |",
              "|---|---|---|---|---|---|---|---|"]
@@ -215,6 +225,12 @@ def report_clean(rows: list[dict[str, Any]]) -> str:
         lines.append(f"| {arm} | {len(rs)} | {out.count('completed')} | "
                      f"{out.count('envelope')} | {out.count('impact')} | {radar}, {ins} | {rej} | "
                      f"{env} |")
+    clr = {arm: sorted(r["min_clearance_m"] for r in rs if _finite(r.get("min_clearance_m")))
+           for arm, rs in by_arm.items()}
+    lines.append("")
+    lines += [f"{arm}: min clearance p5 {_fmt(_pct(c, 0.05))} m, median "
+              f"{_fmt(_pct(c, 0.5))} m" for arm, c in clr.items()]
+    lines.append(f"not flown (errors, e.g. no headway at level 7 into a 180 deg sea): {errors}")
     return "\n".join(lines)
 
 
