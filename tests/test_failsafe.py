@@ -237,3 +237,6 @@ def test_two_process_failsafe_equals_in_process_and_reaches_the_summary(tmp_path
     assert m["failsafe_events"] == 1
     assert (summary["failsafe_events"], summary["failsafe_first_s"]) == (
         m["failsafe_events"], pytest.approx(m["failsafe_first_s"], abs=1e-9))
+    assert summary["failsafe_kinds"] == m["failsafe_kinds"] == "radar:50.49"
+    assert (summary["radar_rejected"], summary["radar_rejected_first_s"]) == (
+        m["radar_rejected"], m["radar_rejected_first_s"])
