@@ -26,8 +26,10 @@ LONG_ACTIONS: tuple[str, ...] = ("continue", "hold", "climb")
 """FS_LONG_ACTN's values (ArduPlane FS_LONG_ACTN 0 continue; PX4 NAV_DLL_ACT 1 hold)."""
 
 
-FAILSAFES_ON: tuple[tuple[str, float], ...] = (("FS_RADAR_ENABLE", 1.0), ("FS_ENVL_ENABLE", 1.0))
-"""The overrides that arm the compiled failsafes (``gcs fly --failsafes``, the campaign)."""
+FAILSAFES_ON: tuple[tuple[str, float], ...] = (("FS_RADAR_ENABLE", 1.0),)
+"""The overrides ``gcs fly --failsafes`` sets: the sensor failsafes (the radar's and the INS's
+health, their failsafes, the hold limit), not the envelope protection, which the fault
+campaign found to trade stalls for impacts (docs/fault-campaign.md)."""
 
 
 class FailsafeEvent(NamedTuple):

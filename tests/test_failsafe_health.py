@@ -274,7 +274,7 @@ def test_the_parameters_are_settable_in_flight_and_off_by_default() -> None:
     for name in ("FS_RADAR_JUMP", "FS_RADAR_TAU", "FS_HOLD_MAX", "FS_ASPD_MIN", "FS_AOA_MAX",
                  "FS_ENVL_TIME", "FS_LONG_TIMEOUT"):
         assert len(name) <= 16 and BY_NAME[name].min <= p[name] <= BY_NAME[name].max
-    assert dict(FAILSAFES_ON) == {"FS_RADAR_ENABLE": 1.0, "FS_ENVL_ENABLE": 1.0}
+    assert dict(FAILSAFES_ON) == {"FS_RADAR_ENABLE": 1.0}  # not the envelope protection
     v = _vehicle(FS_RADAR_TIMEOUT=0.05)  # a jump gate set in flight is the next step's
     _fly(v, 100)
     v.params.set("FS_RADAR_JUMP", 0.05)
@@ -300,3 +300,26 @@ def test_gcs_fly_arms_them_and_names_what_began(tmp_path: Path) -> None:
                 ["--param", "FS_HOLD_MAX"]):
         r = subprocess.run([*base, *bad], capture_output=True, text=True, timeout=600)
         assert r.returncode == 2 and "Traceback" not in r.stderr and "error" in r.stderr, bad
+
+
+def test_a_failsafe_parameter_set_over_the_link_acts_in_flight() -> None:
+    """PARAM_SET FS_LONG_ACTN 2 from a station: PARAM_VALUE 2 back, and the loss that
+    follows climbs; PARAM_SET FS_RADAR_ENABLE 1 in flight arms the radar's judgement at the
+    next step."""
+    v = _vehicle(FS_RADAR_ENABLE=0.0, FS_LONG_TIMEOUT=5.0)
+    _fly(v, 10)
+    link = GcsLink(v)
+    gcs = M.MAVLink(None, srcSystem=255, srcComponent=190)
+    rx = M.MAVLink(None)
+    for name, value in (("FS_LONG_ACTN", 2.0), ("FS_RADAR_ENABLE", 1.0)):
+        msg = M.MAVLink_param_set_message(1, 1, name.encode(), value,
+                                          M.MAV_PARAM_TYPE_REAL32)
+        replies = [m for f in link.on_datagram(msg.pack(gcs), 1.0)
+                   for m in rx.parse_buffer(f) or []]
+        (pv,) = [m for m in replies if m.get_type() == "PARAM_VALUE"]
+        assert pv.param_id == name and pv.param_value == value
+    d = _fly(v, 3, 0.1, h=15.0)  # the same sample again: frozen, judged only when armed
+    assert d[0].radar_healthy and not d[-1].radar_healthy
+    _heartbeat(link, 2.0)
+    _telemetry(link, 7.5)
+    assert v.failsafe & FS_GCS and v.target_h_m == pytest.approx(30.0)

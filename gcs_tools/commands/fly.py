@@ -31,8 +31,9 @@ def register(sub: Any) -> None:
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="autopilot parameter override (repeatable; docs/parameters.md)")
     p.add_argument("--failsafes", action="store_true",
-                   help="arm the failsafes (FS_RADAR_ENABLE=1, FS_ENVL_ENABLE=1: "
-                        "docs/failsafes.md); --param overrides them")
+                   help="arm the sensor failsafes (FS_RADAR_ENABLE=1: docs/failsafes.md; "
+                        "the envelope protection is --param FS_ENVL_ENABLE=1); --param "
+                        "overrides them")
     p.add_argument("--json", type=Path, help="write the summary as JSON here")
     p.set_defaults(func=run)
 
