@@ -214,7 +214,7 @@ def test_failsafe_changes_of_a_record_column() -> None:
 def test_the_parameters_are_in_the_table_off_by_default() -> None:
     p = ParamSet()
     assert p["FS_RADAR_ENABLE"] == 0.0 and p["FS_RADAR_TIMEOUT"] == 0.5
-    assert p["FS_CLIMB_HGT"] == 30.0 and p["FS_CLIMB_RATE"] == 2.0 and p["FS_RADAR_GATE"] == 2.0
+    assert p["FS_CLIMB_HGT"] == 30.0 and p["FS_CLIMB_RATE"] == 1.0 and p["FS_RADAR_GATE"] == 2.0
     assert {"radar_enable", "radar_timeout", "radar_gate", "climb_hgt", "climb_rate"} <= set(
         _core.CONFIG["fs"].names or ())
 

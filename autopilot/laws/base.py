@@ -145,7 +145,9 @@ FAILSAFE_PARAMS: tuple[Param, ...] = (
     _P("FS_CLIMB_HGT", "m", 2.0, 500.0, 30.0,
        "Radar failsafe: the height above the estimated mean surface it climbs to on the INS; "
        "GCS failsafe climb: the height it commands"),
-    _P("FS_CLIMB_RATE", "m/s", 0.1, 20.0, 2.0, "Radar failsafe: its climb rate"),
+    # 1 m/s: at levels 6-7 a 2 m/s climb stalled 13 of 37 drifting-radar flights in the
+    # gusts, 1 m/s 8 and 0.5 m/s 7 (the stuck radar's 6 at each; docs/fault-campaign.md)
+    _P("FS_CLIMB_RATE", "m/s", 0.1, 20.0, 1.0, "Radar failsafe: its climb rate"),
     _P("FS_ENVL_ENABLE", "", 0, 1, 0,
        "Envelope protection: 1 = below FS_ASPD_MIN or above FS_AOA_MAX for FS_ENVL_TIME, "
        "full thrust and the nose no higher than gamma + FS_AOA_MAX - 2 deg (Eq. 13)",
