@@ -135,7 +135,8 @@ def test_the_timeout_and_the_latch() -> None:
     d = _fly(v, 2, None, 4.0)
     assert d[-1].failsafe == 0 and v.events[-1].text == "radar failsafe cleared"
     assert failsafe_summary(v.failsafe_log) == {"failsafe_events": 1,
-                                                "failsafe_first_s": pytest.approx(3.49)}
+                                                "failsafe_first_s": pytest.approx(3.49),
+                                                "failsafe_kinds": "radar:3.49"}
 
 
 def test_the_failsafe_climbs_from_where_it_was_at_its_rate_or_follows_a_higher_reference(
@@ -206,13 +207,14 @@ def test_failsafe_changes_of_a_record_column() -> None:
     f = np.array([0.0, 0.0, 1.0, np.nan, 0.0, 1.0])
     changes = failsafe_changes(t, f)
     assert [(c.t_s, c.failsafe) for c in changes] == [(0.02, 1), (0.04, 0), (0.05, 1)]
-    assert failsafe_summary(changes) == {"failsafe_events": 2, "failsafe_first_s": 0.02}
+    assert failsafe_summary(changes) == {"failsafe_events": 2, "failsafe_first_s": 0.02,
+                                         "failsafe_kinds": "radar:0.02"}
 
 
 def test_the_parameters_are_in_the_table_off_by_default() -> None:
     p = ParamSet()
     assert p["FS_RADAR_ENABLE"] == 0.0 and p["FS_RADAR_TIMEOUT"] == 0.5
-    assert p["FS_CLIMB_HGT"] == 30.0 and p["FS_CLIMB_RATE"] == 2.0 and p["FS_RADAR_GATE"] == 2.0
+    assert p["FS_CLIMB_HGT"] == 30.0 and p["FS_CLIMB_RATE"] == 1.0 and p["FS_RADAR_GATE"] == 2.0
     assert {"radar_enable", "radar_timeout", "radar_gate", "climb_hgt", "climb_rate"} <= set(
         _core.CONFIG["fs"].names or ())
 
@@ -235,3 +237,6 @@ def test_two_process_failsafe_equals_in_process_and_reaches_the_summary(tmp_path
     assert m["failsafe_events"] == 1
     assert (summary["failsafe_events"], summary["failsafe_first_s"]) == (
         m["failsafe_events"], pytest.approx(m["failsafe_first_s"], abs=1e-9))
+    assert summary["failsafe_kinds"] == m["failsafe_kinds"] == "radar:50.49"
+    assert (summary["radar_rejected"], summary["radar_rejected_first_s"]) == (
+        m["radar_rejected"], m["radar_rejected_first_s"])
