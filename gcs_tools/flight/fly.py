@@ -52,6 +52,14 @@ class FlightResult:
             *rejected_frames(self.series)) | command_error(
             self.series, spec.scenario.descent_end_s, spec.param_set())
 
+    def summary(self) -> dict[str, Any]:
+        """What ``gcs fly --json`` writes: :meth:`metrics`, the airspeed's range in the hold
+        (``v_min_m_s``, ``v_max_m_s``), the flight's ``key`` and its ``faults``."""
+        v_hold = self.series["v_m_s"][self.series["t_s"] >= self.spec.scenario.descent_end_s]
+        v_range = ({"v_min_m_s": float(v_hold.min()), "v_max_m_s": float(v_hold.max())}
+                   if len(v_hold) else {})
+        return self.metrics() | v_range | {"key": self.spec.key(), "faults": self.faults}
+
 
 def rejected_frames(series: dict[str, NDArray[np.float64]]) -> tuple[int, float]:
     """The returns judged unhealthy (a return, ``radar_valid``, not used, ``radar_healthy``
@@ -95,14 +103,6 @@ def command_error(series: dict[str, NDArray[np.float64]], hold_from_s: float,
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     return {"cmd_error_max_m": float(np.nanmax(err)),
             "cmd_error_over_10m_s": float(np.count_nonzero(err > COMMAND_GAP_M) * dt)}
-
-    def summary(self) -> dict[str, Any]:
-        """What ``gcs fly --json`` writes: :meth:`metrics`, the airspeed's range in the hold
-        (``v_min_m_s``, ``v_max_m_s``), the flight's ``key`` and its ``faults``."""
-        v_hold = self.series["v_m_s"][self.series["t_s"] >= self.spec.scenario.descent_end_s]
-        v_range = ({"v_min_m_s": float(v_hold.min()), "v_max_m_s": float(v_hold.max())}
-                   if len(v_hold) else {})
-        return self.metrics() | v_range | {"key": self.spec.key(), "faults": self.faults}
 
 
 def fly(spec: FlightSpec, record_every: int = 1) -> FlightResult:
