@@ -404,8 +404,10 @@ faults = []
     assert spec_from_mapping(tomllib.loads(spec_to_toml(spec))) == spec
     # a flight without faults keeps the key it had before issue 24 (main 0cf2fae)
     assert flight_key(FlightSpec(), "x") == "ndoab-L7-paper-fixed-s0-x-a81511ee6d"
+    # the honest plant's flights: their key also covers the non-default parameters as
+    # resolved since issue 22's retuning (gcs_tools/experiments/campaign_spec.flight_key)
     assert flight_key(FlightSpec(preset="realistic", encounter="head", sea_level=5), "x") == (
-        "ndoab-L5-realistic-head-s0-x-4b948b958b")
+        "ndoab-L5-realistic-head-s0-x-3e017f4c84")
     assert flight_key(stuck, "x") != flight_key(none, "x") != flight_key(two, "x")
     for bad, match in ((["radar-stuck:soon"], "faults: fault"), ("radar-loss", "list of"),
                        ([3], "list of")):
