@@ -22,7 +22,7 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     "bs-lift": {"LIFT_K1": 0.6145, "LIFT_K3": 10.73, "ATT_A2": 11.78, "ATT_A4": 3.022,
                 "ATT_FILT_W": 3.918, "HGT_FOLLOW_K": 0.1675},
     "pid-lift": {"PIDL_KP": 0.03032, "PIDL_KI": 0.001275, "PIDL_KD": 0.03112, "ATT_A2": 2.788,
-                 "ATT_A4": 6.607, "ATT_FILT_W": 3.579},
+                 "ATT_A4": 6.607, "ATT_FILT_W": 3.579, "HGT_FOLLOW_K": 0.7675},
     "tecs": {"TECS_TCONST": 0.2738, "TECS_PTCH_DAMP": 2.276, "TECS_THR_DAMP": 0.6414,
              "ATT_A2": 8.064, "ATT_A4": 2.572, "ATT_FILT_W": 4.5},
 }
