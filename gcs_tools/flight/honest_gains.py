@@ -24,7 +24,7 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     "pid-lift": {"PIDL_KP": 0.03032, "PIDL_KI": 0.001275, "PIDL_KD": 0.03112, "ATT_A2": 2.788,
                  "ATT_A4": 6.607, "ATT_FILT_W": 3.579, "HGT_FOLLOW_K": 0.7675},
     "tecs": {"TECS_TCONST": 0.2738, "TECS_PTCH_DAMP": 2.276, "TECS_THR_DAMP": 0.6414,
-             "ATT_A2": 8.064, "ATT_A4": 2.572, "ATT_FILT_W": 4.5},
+             "ATT_A2": 8.064, "ATT_A4": 2.572, "ATT_FILT_W": 4.5, "HGT_FOLLOW_K": 0.9486},
 }
 """Law -> parameter -> value, for the honest plant."""
 
