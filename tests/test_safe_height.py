@@ -73,7 +73,7 @@ def test_the_command_end_to_end(tmp_path: Path) -> None:
                         "--duration", "150", "--low", "4", "--top", "20", "--step", "4",
                         "--jobs", "1", "--json", str(out)],
                        capture_output=True, text=True, timeout=600)
-    assert r.returncode in (0, 1), r.stderr
+    assert r.returncode in (0, 1) and "Traceback" not in r.stderr, r.stderr
     doc = json.loads(out.read_text())
     assert doc["flights"] == 2 and doc["trials"]
     if doc["lowest_m"] is not None:

@@ -30,14 +30,20 @@ def register(sub: Any) -> None:
     add_honest_options(p)
     add_fault_options(p)
     add_preview_options(p)
+    add_param_options(p)
+    p.add_argument("--json", type=Path, help="write the summary as JSON here")
+    p.set_defaults(func=run)
+
+
+def add_param_options(p: argparse.ArgumentParser) -> None:
+    """``--param`` and ``--failsafes`` (what :func:`spec_from_args` reads), for the commands
+    that fly in-process."""
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="autopilot parameter override (repeatable; docs/parameters.md)")
     p.add_argument("--failsafes", action="store_true",
                    help="arm the sensor failsafes (FS_RADAR_ENABLE=1: docs/failsafes.md; "
                         "the envelope protection is --param FS_ENVL_ENABLE=1); --param "
                         "overrides them")
-    p.add_argument("--json", type=Path, help="write the summary as JSON here")
-    p.set_defaults(func=run)
 
 
 def spec_from_args(args: argparse.Namespace) -> FlightSpec:

@@ -10,7 +10,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from gcs_tools.commands.fly import spec_from_args
+from gcs_tools.commands.fly import add_param_options, spec_from_args
 from gcs_tools.commands.options import add_sea_options
 from gcs_tools.experiments.safe_height import (
     RELIABILITY_FLIGHTS,
@@ -19,6 +19,7 @@ from gcs_tools.experiments.safe_height import (
 )
 from seaskim.outcomes import ExitCode
 from sitl_plant.honest import add_honest_options
+from sitl_plant.preview import add_preview_options
 from sitl_plant.sensor_options import add_sensor_options
 
 
@@ -34,6 +35,8 @@ def register(sub: Any) -> None:
     add_sea_options(p)
     add_sensor_options(p)
     add_honest_options(p)
+    add_preview_options(p)
+    add_param_options(p)
     p.add_argument("--flights", type=int, default=RELIABILITY_FLIGHTS, metavar="N",
                    help=f"flights per height, seeds --seed .. --seed + N - 1 (default "
                         f"{RELIABILITY_FLIGHTS})")
