@@ -1,7 +1,8 @@
 """The tables of docs/honest-seas.md from the `gcs campaign` runs of docs/honest-seas/*.toml.
 
-    .venv/bin/python scripts/honest_report.py runs/honest-seas \
-        [--clearance runs/honest-seas-clearance] [--sweeps runs/honest-seas-sweeps] > tables.md
+    .venv/bin/python scripts/honest_report.py runs/honest-seas [more study dirs] \
+        [--clearance runs/honest-seas-clearance ...] [--sweeps runs/honest-seas-sweeps] \
+        > tables.md
 
 Reads each campaign's store (``flights.jsonl``) and prints markdown: issue 22's done-when
 cells; per level and heading, every law's median RMSE with the 95 % CI of the median (the
@@ -203,11 +204,13 @@ def paper_laws(cells: dict[tuple[str, str, int, float], list[Row]]) -> str:
 
 def sweeps(rows: list[Row]) -> str:
     """Per sweep setting, law and level (headings pooled): completed flights and the median of
-    each flight's rmse / level-flight baseline."""
+    each flight's rmse / level-flight baseline (a flight refused before it flew, e.g. a
+    dispersed airframe that cannot trim, counts as flown and not completed)."""
     settings = sorted({r["scenario"].rsplit("-heading-", 1)[0] for r in rows})
+    laws = [law for law in LIFT if any(r["controller"] == law for r in rows)]
     body = []
     for s in settings:
-        for law in LIFT:
+        for law in laws:
             row = [s, law]
             for lv in LEVELS:
                 rs = [r for r in rows if r["scenario"].startswith(s + "-heading-")
@@ -222,13 +225,16 @@ def sweeps(rows: list[Row]) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("study", type=Path, help="docs/honest-seas/study.toml's --out directory")
-    ap.add_argument("--clearance", type=Path, help="study-clearance.toml's --out directory")
+    ap.add_argument("study", type=Path, nargs="+",
+                    help="docs/honest-seas/study.toml's --out directory (or several: the "
+                         "same study flown in parts, e.g. by --controllers)")
+    ap.add_argument("--clearance", type=Path, nargs="+",
+                    help="study-clearance.toml's --out directory (or several)")
     ap.add_argument("--sweeps", type=Path, help="sweeps.toml's --out directory")
     a = ap.parse_args()
-    rows = load(a.study)
+    rows = [r for d in a.study for r in load(d)]
     cells = by_cell(rows)
-    print(f"{len(rows)} flights read from {a.study / 'flights.jsonl'}.\n")
+    print(f"{len(rows)} flights read from " + ", ".join(str(d) for d in a.study) + ".\n")
     print("### Issue 22's done-when: ndoab-lift, follow mode, seeds 0-7\n")
     print(done_when(cells))
     for mode in ("follow", "mean"):
@@ -242,7 +248,7 @@ def main() -> None:
     print("### Refused: no headway\n")
     print(", ".join(f"L{lv} heading {hd:.0f}" for lv, hd in refusals) or "none", "\n")
     if a.clearance:
-        crow = load(a.clearance)
+        crow = [r for d in a.clearance for r in load(d)]
         print(f"### Clearance mode, h_cmd = H_MIN ({len(crow)} flights)\n")
         print(clearance(crow))
     if a.sweeps:
