@@ -159,16 +159,21 @@ def test_mode_switched_in_flight_over_the_gcs_link() -> None:
 def test_mean_mode_flies_level_over_the_waves() -> None:
     """Given ndoab-lift over realistic level-5 head seas (seed 100), when flown 300 s in
     mean mode, then it completes, the inertial height after the descent varies far less than
-    in follow mode (std(h_cal) < 0.5 x follow's) and min clearance stays above 5 m."""
+    in follow mode following the whole wave (HGT_FOLLOW_K = 1: std(h_cal) < 0.5 x follow's),
+    the honest gains' follow fraction (0.37) lies between the two, and min clearance stays
+    above 5 m."""
     spec = FlightSpec(controller="ndoab-lift", sea_level=5, preset="realistic",
                       encounter="head", seed=100, scenario=PaperScenario(duration_s=300.0))
-    follow = fly(spec)
+    follow = fly(spec.with_(params=(("HGT_FOLLOW_K", 1.0),)))
+    part = fly(spec)
     mean = fly(spec.with_(params=(("HGT_MODE", 1.0),)))
     assert mean.outcome == "completed"
     hold = mean.series["t_s"] >= 150.0
     sd_mean = float(np.std(mean.series["h_cal_m"][hold]))
     sd_follow = float(np.std(follow.series["h_cal_m"][hold]))
+    sd_part = float(np.std(part.series["h_cal_m"][hold]))
     assert sd_mean < 0.5 * sd_follow, (sd_mean, sd_follow)
+    assert sd_mean < sd_part < sd_follow, (sd_mean, sd_part, sd_follow)
     assert mean.metrics()["min_clearance_m"] > 5.0
 
 
@@ -188,7 +193,7 @@ def test_height_mode_flag_two_process_equals_in_process(tmp_path: Path) -> None:
     spec = spec_from_args(args)
     assert dict(spec.params) == {"HGT_MODE": 1.0}
     ref = fly(spec).series
-    follow = fly(spec.with_(params=())).series
+    follow = fly(spec.with_(params=(("HGT_FOLLOW_K", 1.0),))).series  # no estimator at all
     assert len(sim["h_m"]) == len(ref["h_m"]) > 100
     assert np.max(np.abs(sim["h_m"] - ref["h_m"])) <= 1e-9
     assert np.max(np.abs(follow["h_m"] - ref["h_m"])) > 0.1

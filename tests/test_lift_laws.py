@@ -20,6 +20,7 @@ from autopilot.params import ParamSet, for_paper
 from autopilot.reference import PaperScenario, RefPoint
 from autopilot.vehicle import DEBUG_EXTRA_COLUMNS
 from gcs_tools.flight import FlightSpec, fly, merged_series
+from gcs_tools.flight.honest_gains import HONEST_GAINS
 
 LIFT_LAWS = ("ndoab-lift", "bs-lift", "tecs", "pid-lift")
 STEP = PaperScenario(initial_h_m=15.0, final_h_m=20.0, cruise_s=5.0, descent_s=1.0,
@@ -98,9 +99,13 @@ def test_sim_matches_inprocess(law: str, tmp_path: Path) -> None:
     assert len(sim["h_m"]) == len(ref["h_m"]) > 100
     assert np.max(np.abs(sim["h_m"] - ref["h_m"])) <= 1e-9
     assert np.max(np.abs(sim["theta_d_rad"] - ref["theta_d_rad"])) <= 1e-9
-    # the law's own Debug.extra, by name in both (the others NaN in both)
+    # the law's own Debug.extra, by name in both (the others NaN in both); the sea
+    # estimator's columns are finite where the law follows a fraction of the wave only
+    # (HGT_FOLLOW_K < 1 in its honest gains: the estimator runs beside the follow mode)
     fields = LAWS[law].debug_fields
+    always = ("radar_valid", "height_mode", "failsafe", "radar_healthy")
+    if HONEST_GAINS[law].get("HGT_FOLLOW_K", 1.0) != 1.0:
+        always += ("eta_est_m", "eta_mean_m", "hs_est_m")
     for name in DEBUG_EXTRA_COLUMNS:
         np.testing.assert_allclose(sim[name], ref[name], rtol=0.0, atol=1e-9, err_msg=name)
-        assert np.isfinite(sim[name]).all() == (name in fields or name in (
-            "radar_valid", "height_mode", "failsafe", "radar_healthy")), name
+        assert np.isfinite(sim[name]).all() == (name in fields or name in always), name
