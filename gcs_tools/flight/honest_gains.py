@@ -15,14 +15,18 @@ from __future__ import annotations
 from sitl_plant.honest import HonestPlant, controller_params
 
 HONEST_GAINS: dict[str, dict[str, float]] = {
+    # HGT_CLR_K: the smallest of 1.25 / 1.5 / 1.75 / 2 whose clearance-mode flights (h_cmd =
+    # H_MIN 5 m, levels 4-6, headings 180 / 90 / 0, seeds 1000-1007, 300 s) all kept 0.5 m
+    # above H_MIN (docs/paper-notes.md 35); tecs, which cannot hold the floor, keeps 1.25
     # ATT_AMAX stays the envelope's 12 deg (the tuner's 12.99 flew its 300 s flights, but
     # gusts then carry alpha past the stall limit more often on the study's long ones)
     "ndoab-lift": {"LIFT_K1": 0.5723, "LIFT_K3": 6.249, "ATT_A2": 3.239, "ATT_A4": 16.1,
-                   "ATT_FILT_W": 4.315, "HGT_FOLLOW_K": 0.3686},
+                   "ATT_FILT_W": 4.315, "HGT_FOLLOW_K": 0.3686, "HGT_CLR_K": 1.75},
     "bs-lift": {"LIFT_K1": 0.6145, "LIFT_K3": 10.73, "ATT_A2": 11.78, "ATT_A4": 3.022,
-                "ATT_FILT_W": 3.918, "HGT_FOLLOW_K": 0.1675},
+                "ATT_FILT_W": 3.918, "HGT_FOLLOW_K": 0.1675, "HGT_CLR_K": 1.75},
     "pid-lift": {"PIDL_KP": 0.03032, "PIDL_KI": 0.001275, "PIDL_KD": 0.03112, "ATT_A2": 2.788,
-                 "ATT_A4": 6.607, "ATT_FILT_W": 3.579, "HGT_FOLLOW_K": 0.7675},
+                 "ATT_A4": 6.607, "ATT_FILT_W": 3.579, "HGT_FOLLOW_K": 0.7675,
+                 "HGT_CLR_K": 2.0},
     "tecs": {"TECS_TCONST": 0.2738, "TECS_PTCH_DAMP": 2.276, "TECS_THR_DAMP": 0.6414,
              "ATT_A2": 8.064, "ATT_A4": 2.572, "ATT_FILT_W": 4.5, "HGT_FOLLOW_K": 0.9486},
 }
