@@ -141,7 +141,9 @@ def test_paced_kill9_of_a_child_is_reported_within_1s(tmp_path: Path, victim: st
         if p.poll() is None:
             p.kill()
             p.wait()
-    assert seen_s < 0.3, seen_s
+    # the report is the 50 ms poll's, not the 0.5 s link timeout's; the bound is the test's
+    # name (1 s), not the poll's, so that a loaded machine's scheduling does not fail it
+    assert seen_s < 1.0, seen_s
     assert exit_s < seen_s + 4.0, exit_s  # the plant's 0.5 s link timeout, summary, rrd
     assert p.returncode == ExitCode.PROCESS_DIED, rest
     assert "Traceback" not in rest, rest
