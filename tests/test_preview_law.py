@@ -29,11 +29,12 @@ def test_registered_with_its_rows_and_the_lift_laws_gains() -> None:
     cls = LAWS["ndoab-preview"]
     assert cls.number == 11
     assert {p.name for p in cls.params} == {"PV_WC", "PV_LEAD", "PV_ACC_MAX", "PV_INV"}
-    # every gain of ndoab-lift's tuned set, but its follow fraction (issue 22): the preview
-    # law was tuned flying the whole radar height (HGT_FOLLOW_K at its default 1)
-    assert set(HONEST_GAINS["ndoab-lift"]) - {"HGT_FOLLOW_K"} <= set(
-        HONEST_GAINS["ndoab-preview"])
-    assert "HGT_FOLLOW_K" not in HONEST_GAINS["ndoab-preview"]
+    # every gain of ndoab-lift's tuned set, but its height-mode parameters (issue 22): the
+    # preview law was tuned flying the whole radar height (HGT_FOLLOW_K at its default 1)
+    # and not in clearance mode (HGT_CLR_K at its default)
+    modes = {"HGT_FOLLOW_K", "HGT_CLR_K"}
+    assert set(HONEST_GAINS["ndoab-lift"]) - modes <= set(HONEST_GAINS["ndoab-preview"])
+    assert not modes & set(HONEST_GAINS["ndoab-preview"])
     assert cls.debug_fields[-1] == "preview_on"
 
 
