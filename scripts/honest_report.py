@@ -15,14 +15,13 @@ the paper's thrust laws; the flights refused for want of headway; the sensitivit
 from __future__ import annotations
 
 import argparse
-import json
-import math
 from collections import defaultdict
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from study_report import Row, fmt, load, table  # scripts/: the campaign store's readers
 
 from gcs_tools.experiments.stats import stats
 from seaskim.outcomes import Outcome
@@ -32,28 +31,6 @@ PAPER = ("ndoab", "bs", "pid", "smc", "ndi", "eso", "ldo")
 LEVELS = (4, 5, 6, 7)
 HEADINGS = (180.0, 135.0, 90.0, 45.0, 0.0)
 H_MIN_M = 5.0
-Row = dict[str, Any]
-
-
-def load(out: Path) -> list[Row]:
-    """The stored flights of a campaign (the last record of a key wins)."""
-    rows: dict[str, Row] = {}
-    with open(out / "flights.jsonl") as f:
-        for line in f:
-            if line.strip():
-                r = json.loads(line)
-                rows[r["key"]] = r
-    return list(rows.values())
-
-
-def fmt(x: float | None, digits: int = 3) -> str:
-    return "-" if x is None or not math.isfinite(x) else f"{x:.{digits}g}"
-
-
-def table(head: Sequence[str], body: Iterable[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    lines += ["| " + " | ".join(r) + " |" for r in body]
-    return "\n".join(lines)
 
 
 def refused(r: Row) -> bool:
