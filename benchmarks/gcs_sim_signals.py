@@ -2,7 +2,7 @@
 item 4).
 
     .venv/bin/python benchmarks/gcs_sim_signals.py [--n 100] [--seed 0] [--to group|gcs]
-        [--json FILE]
+        [--signal random|int|term] [--json FILE]
 
 ``--to group`` (default): each trial is tests/simsignals.py's ``group_signal_trial`` (as
 tests/test_gcs_sim_signals.py runs 12 of): gcs sim leads its own process group and the whole
@@ -22,6 +22,7 @@ import argparse
 import collections
 import json
 import random
+import signal
 import sys
 import tempfile
 import time
@@ -38,9 +39,14 @@ def main() -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--to", choices=("group", "gcs"), default="group",
                    help="signal the whole process group (default) or gcs alone")
+    p.add_argument("--signal", choices=("random", "int", "term"), default="random",
+                   help="SIGINT or SIGTERM at random (default), or that one every trial "
+                        "(--to group only)")
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args()
     rng = random.Random(args.seed)
+    sig = {"random": None, "int": signal.SIGINT, "term": signal.SIGTERM}[args.signal]
+    signals: collections.Counter[str] = collections.Counter()
     codes: collections.Counter[int] = collections.Counter()
     by_phase: dict[str, collections.Counter[int]] = collections.defaultdict(
         collections.Counter)
@@ -48,9 +54,10 @@ def main() -> int:
     t0 = time.monotonic()
     for i in range(args.n):
         with tempfile.TemporaryDirectory() as d:
-            t = group_signal_trial(Path(d), rng) if args.to == "group" else \
+            t = group_signal_trial(Path(d), rng, sig=sig) if args.to == "group" else \
                 signal_trial(Path(d), rng)
         codes[t.code] += 1
+        signals[t.signame] += 1
         by_phase[getattr(t, "phase", "random delay")][t.code] += 1
         if t.problems:
             bad.append({"trial": i, **t.__dict__})
@@ -58,7 +65,7 @@ def main() -> int:
         elif (i + 1) % 10 == 0:
             print(f"{i + 1} trials, {len(bad)} misbehaved, {time.monotonic() - t0:.0f} s",
                   file=sys.stderr, flush=True)
-    result = {"trials": args.n, "seed": args.seed, "to": args.to,
+    result = {"trials": args.n, "seed": args.seed, "to": args.to, "signals": dict(signals),
               "exit_codes": dict(codes),
               "exit_codes_by_phase": {k: dict(v) for k, v in sorted(by_phase.items())},
               "exit_6": codes.get(6, 0), "misbehaved": len(bad), "failures": bad,

@@ -216,7 +216,8 @@ def _drain(stream: IO[str], into: list[str]) -> threading.Thread:
 
 def group_signal_trial(out: Path, rng: random.Random, phase: str | None = None,
                        env: dict[str, str] | None = None, wait_line: str | None = None,
-                       timeout_s: float = 120.0) -> GroupTrial:
+                       timeout_s: float = 120.0,
+                       sig: signal.Signals | None = None) -> GroupTrial:
     """Start ``gcs sim`` as the leader of its own process group (``start_new_session``, as a
     shell's job), wait for ``phase`` (random if None; :data:`PHASES`), then a random 0-20 ms
     more (spreading the moments within the phase, never needed for what follows) and send
@@ -230,8 +231,9 @@ def group_signal_trial(out: Path, rng: random.Random, phase: str | None = None,
     whenever gcs had started a child (a signal during gcs's own imports writes nothing),
     with the flight's metrics when the truth record holds rows; every JSON file parses;
     every record's header parses and its data is whole rows; no traceback, no temporary
-    file and no child left."""
-    sig = rng.choice([signal.SIGINT, signal.SIGTERM])
+    file and no child left. ``sig``: that signal every time (default: SIGINT or SIGTERM at
+    random)."""
+    sig = sig or rng.choice([signal.SIGINT, signal.SIGTERM])
     phase = phase or rng.choice(PHASES)
     rerun, quiet = rng.random() < 0.5, rng.random() < 0.5 and wait_line is None
     speed = rng.choice([10.0, 40.0]) if rng.random() < 0.3 else None
