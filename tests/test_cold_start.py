@@ -15,6 +15,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -79,6 +80,39 @@ def test_a_silent_sleeping_child_is_reported_stuck_with_its_tail() -> None:
         assert child.proc.poll() is not None  # stopped
     finally:
         child.stop()
+
+
+def _armed_child(on_term: str) -> tuple[_Child, list[str]]:
+    """A child that runs ``on_term`` on SIGTERM, started and past its handler's install."""
+    said: list[str] = []
+    code = ("import signal, sys, time\n"
+            f"def on_term(*_):\n    {on_term}\n"
+            "signal.signal(signal.SIGTERM, on_term)\n"
+            "signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGTERM})  # born blocked\n"
+            "print('child: armed', file=sys.stderr, flush=True)\n"
+            "time.sleep(600)\n")
+    child = _Child("child", [PY, "-c", code], quiet=False, echo=said.append)
+    deadline = time.monotonic() + 120.0  # a bound against a hang, never reached when alive
+    while not any("armed" in ln for ln in child.lines):
+        assert child.proc.poll() is None and time.monotonic() < deadline, child.lines
+        time.sleep(0.02)
+    return child, said
+
+
+def test_a_stopped_child_still_working_on_its_exit_is_waited_for_not_killed() -> None:
+    """Writing its records takes a loaded machine many times its quiet time: gcs sim waits
+    while the child spends CPU time (one CPU second of work: at least one 2 s window's
+    0.05 s, whatever the load), where a fixed 5 s wait killed it and gcs sim reported a death
+    (issue 24 item 7)."""
+    child, _ = _armed_child("t = time.process_time()\n"
+                            "    while time.process_time() - t < 1.0:\n        pass\n"
+                            "    sys.exit(7)")
+    assert child.stop(timeout_s=2.0) == 7
+
+
+def test_a_stopped_child_that_sleeps_instead_of_exiting_is_killed() -> None:
+    child, _ = _armed_child("pass  # ignores it")
+    assert child.stop(timeout_s=0.25) == -signal.SIGKILL
 
 
 def test_a_child_compiling_silently_for_longer_than_the_bound_is_waited_for() -> None:

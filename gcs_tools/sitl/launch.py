@@ -30,6 +30,14 @@ from sitl_plant.preview import preview_argv
 from sitl_plant.process import TRUTH_COLUMNS
 from sitl_plant.sensor_options import sensor_argv
 
+STOP_WORK_S = 0.05
+"""A stopped child that spends less CPU time than this in a stop's ``timeout_s`` is not
+working on its exit (asleep or stuck): it is killed. One busy on its records gets several
+tenths of a second in 5 s however loaded the machine (13 % of a core at a load of 15)."""
+STOP_CAP_S = 300.0
+"""The longest a stop waits for a child that keeps working (one spinning for ever)."""
+_CLK_TCK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+
 
 class _Child:
     """A child process whose stderr and stdout are echoed with a prefix (and kept); a
@@ -114,13 +122,33 @@ class _Child:
                 "output, and no CPU time spent on a compile it announced); stopped it"
                 + self.tail(8))
 
-    def stop(self, timeout_s: float = 5.0, calm: bool = False) -> int:
+    def stop(self, timeout_s: float = 5.0, calm: bool = False,
+             cap_s: float = STOP_CAP_S) -> int:
+        """SIGTERM, then wait for it to exit for as long as it works on its way out (writing
+        its records and summary: on a busy machine that can take many times its quiet time);
+        SIGKILL once it has spent less than :data:`STOP_WORK_S` of CPU time in ``timeout_s``
+        (asleep, stuck) or was compiling (a compile is no work on its exit: a Ctrl-C during
+        a cold start must not wait for it), or after ``cap_s`` in all. Its exit code."""
         if self.proc.poll() is None:
             self.calm_stop = calm
             self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(timeout_s)
-            except subprocess.TimeoutExpired:
+            t0 = window_t = time.monotonic()
+            window_cpu = self.life.cpu_s()
+            while True:
+                try:
+                    self.proc.wait(0.1)
+                    break
+                except subprocess.TimeoutExpired:
+                    now = time.monotonic()
+                    if now - t0 > cap_s:
+                        break
+                    if now - window_t >= timeout_s:
+                        cpu = self.life.cpu_s()
+                        if (cpu is None or window_cpu is None or self.life.compiling
+                                or cpu - window_cpu < STOP_WORK_S):
+                            break
+                        window_t, window_cpu = now, cpu
+            if self.proc.poll() is None:
                 self.proc.kill()
                 self.proc.wait()
         self._t.join(1.0)
@@ -145,6 +173,11 @@ class Liveness:
         """A line from the child (any thread)."""
         self.last_s = time.monotonic()
         self.compiling = COMPILING in line and "compiled in" not in line
+
+    def cpu_s(self) -> float | None:
+        """The CPU time it has spent (user + system, s), None once it has ended."""
+        ticks = self._cpu_ticks()
+        return None if ticks is None else ticks / _CLK_TCK
 
     def _cpu_ticks(self) -> int | None:
         try:  # fields 14 and 15 (utime, stime), after the parenthesised command name
