@@ -96,8 +96,10 @@ def test_gcs_sim_on_a_full_tmpfs(tmp_path: Path) -> None:
     if r.returncode != 0:
         pytest.skip(f"cannot mount tmpfs: {r.stderr}")
     try:
+        # the disk fills at ~750 s simulated: 1-2 s wall quiet, minutes at a load of 15
+        # (lockstep at ~10x); the timeout is a bound against a hang, not a guess of its speed
         r = subprocess.run(_sim(mnt, "--duration", "3000"), capture_output=True,
-                           text=True, env=ENV, timeout=180)
+                           text=True, env=ENV, timeout=1800)
         assert r.returncode == ExitCode.WRITE_FAILED, r.stderr[-3000:]
         assert "Traceback" not in r.stdout + r.stderr, r.stderr[-3000:]
         assert str(mnt) in r.stderr and "No space left" in r.stderr, r.stderr[-3000:]
