@@ -20,6 +20,7 @@ import argparse
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -59,6 +60,10 @@ def main() -> int:
     log_dir.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ, RERUN_ANALYTICS="0",
                XDG_CONFIG_HOME=os.environ.get("XDG_CONFIG_HOME") or tempfile.mkdtemp())
+    # Ctrl-C, and SIGTERM alike, stop the runs and the loops (a shell's background job starts
+    # with SIGINT ignored: Python then installs no handler of its own)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     loops = [subprocess.Popen([sys.executable, "-c", BUSY_LOOP]) for _ in range(args.busy)]
     rows: list[dict[str, object]] = []
     try:
