@@ -21,7 +21,7 @@ SignedSim = tuple[str, Path, Path, "subprocess.Popen[str]"]
 """The vehicle's URL, the key file, the output folder and the gcs sim process."""
 
 
-def _gcs(*args: str, timeout_s: float = 60) -> subprocess.CompletedProcess[str]:
+def _gcs(*args: str, timeout_s: float = 180) -> subprocess.CompletedProcess[str]:
     return subprocess.run([PY, "-m", "gcs_tools", *args], capture_output=True, text=True,
                           timeout=timeout_s)
 
@@ -33,8 +33,10 @@ def signed_sim(tmp_path: Path) -> Iterator[SignedSim]:
     port = free_udp_port()
     out = tmp_path / "run"
     proc = subprocess.Popen(
+        # paced, and long: every test ends it (SIGINT) when done; a flight that ended by
+        # itself while a loaded machine started the tools would fail them by the clock
         [PY, "-m", "gcs_tools", "sim", "--quiet", "--speed", "4", "--sea-state", "1",
-         "--duration", "120", "--gcs-port", str(port), "--signing-key", str(key),
+         "--duration", "7200", "--gcs-port", str(port), "--signing-key", str(key),
          "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True)
     try:
@@ -42,7 +44,7 @@ def signed_sim(tmp_path: Path) -> Iterator[SignedSim]:
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGINT)
-        proc.communicate(timeout=30)
+        proc.communicate(timeout=300)  # bounds against a hang, not a guess of its speed
 
 
 def test_signing_over_udp(signed_sim: SignedSim, tmp_path: Path) -> None:
@@ -51,7 +53,7 @@ def test_signing_over_udp(signed_sim: SignedSim, tmp_path: Path) -> None:
     wrong = tmp_path / "wrong.txt"
     wrong.write_text("not the key\n")
     r = _gcs("alt", "30", "--connect", url, "--signing-key", str(key), "--wait",
-             "--tolerance", "0.5", "--hold", "2", "--wait-timeout", "60", timeout_s=90)
+             "--tolerance", "0.5", "--hold", "2", "--wait-timeout", "300", timeout_s=400)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "MAV_RESULT_ACCEPTED" in r.stdout
     for extra in ([], ["--signing-key", str(wrong)]):
@@ -73,7 +75,7 @@ def test_param_and_mode_over_udp(signed_sim: SignedSim) -> None:
     assert r.returncode == 0 and len(r.stdout.splitlines()) >= 29, r.stdout + r.stderr
     r = _gcs("mode", "GUIDED", *k)
     assert r.returncode == 0 and "ACCEPTED" in r.stdout
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + 300  # a bound against a hang: each try is a new process
     while time.monotonic() < deadline:
         r = _gcs("mode", *k)
         if r.stdout.strip() == "GUIDED":
@@ -91,7 +93,7 @@ def test_signing_counters_after_the_flight(signed_sim: SignedSim) -> None:
     assert r.returncode == 2
     # stop the flight and read the vehicle's counters
     proc.send_signal(signal.SIGINT)  # gcs sim stops both processes; they write summaries
-    proc.communicate(timeout=30)
+    proc.communicate(timeout=300)
     s = json.loads((out / "autopilot_summary.json").read_text())["signing"]
     assert s["enabled"] is True
     assert s["rejected"] >= 1  # the unsigned attempts
