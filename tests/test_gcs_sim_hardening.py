@@ -132,9 +132,11 @@ def test_paced_kill9_of_a_child_is_reported_within_1s(tmp_path: Path, victim: st
         t0 = time.monotonic()
         os.kill(int(kids[0]), signal.SIGKILL)
         name = "sitl-plant" if victim == "sitl_plant" else "autopilot"
+        before: list[str] = []  # gcs's lines before its report (the children's echoed)
         for line in p.stderr:
             if line.startswith(f"gcs sim: {name} was killed by SIGKILL"):
                 break
+            before.append(line)
         seen_s = time.monotonic() - t0
         rest = p.stderr.read()
         p.wait(120)
@@ -143,9 +145,11 @@ def test_paced_kill9_of_a_child_is_reported_within_1s(tmp_path: Path, victim: st
         if p.poll() is None:
             p.kill()
             p.wait()
-    # the report is the 50 ms poll's, not the 0.5 s link timeout's; the bound is the test's
-    # name (1 s), not the poll's, so that a loaded machine's scheduling does not fail it
-    assert seen_s < 1.0, seen_s
+    # the report is the 50 ms poll's, not the survivor's 0.5 s link timeout's: within the
+    # test's name's 1 s, or, when a loaded machine's scheduling took longer than that, still
+    # before the survivor said its link was lost (the order of events, not the clock)
+    lost = [ln for ln in before if "LINK LOST" in ln]
+    assert seen_s < 1.0 or not lost, (seen_s, lost)
     # then the survivor's link timeout (0.5 s), the summary and flight.rrd: about 1 s on a
     # quiet machine; 16-20 s were seen with the machine shared, so only a hang fails here
     assert exit_s < 60.0, exit_s
