@@ -5,9 +5,11 @@
 Flies a set of short cases in-process (``gcs_tools.flight.fly``: the paper preset with every
 law, the realistic preset in head and following seas with ndoab-lift, tecs and bs, every
 height mode, noisy sensors with radar noise, dropout and latency and INS noise and drift,
-footprint and point radars, a faster physics rate, impacts and an envelope stall), the
-plant's Python methods (``Plant.measure/truth/advance/state/reset``) and two-process
-``gcs sim --duration 10`` flights; takes the sha256 of every record array (the in-process
+footprint and point radars, a faster physics rate, impacts and an envelope stall, the
+forward-looking sensor with ndoab-preview), the plant's Python methods
+(``Plant.measure/truth/advance/state/reset``), the look-ahead's predictor alone
+(``autopilot.preview.Predictor``: fits, the fade, ``surface_jets``) and two-process
+``gcs sim`` flights of 10-25 s; takes the sha256 of every record array (the in-process
 series, the methods' rows, the SITL's ``plant_truth`` and ``autopilot_debug`` records) and
 compares them with the same cases on ``--ref``, checked out in a temporary git worktree and
 run with this venv (its packages first on PYTHONPATH, as benchmarks/before_after.py does).
@@ -16,7 +18,8 @@ Prints case -> identical and exits 1 on any difference.
 ``--ref HEAD`` against the working tree's HEAD is the sanity check (ref vs ref).
 
 A tree with the honest plant (issue 21) flies every realistic case with ``ideal_plant`` (the
-flag set that keeps realistic flights as they were); arrays and record columns the
+flag set that keeps realistic flights as they were) unless the case sets it (the preview
+cases on the honest plant); arrays and record columns the
 reference does not have are listed as new, and only the reference's are compared.
 """
 
@@ -82,6 +85,29 @@ CASES: dict[str, dict[str, object]] = {
         "controller": "ndoab-lift", "preset": "realistic", "encounter": "head", "sea_level": 6,
         "seed": 4, "height_mode": "clearance", "altimeter": _NOISY_RADAR, "ins": _NOISY_INS,
         "scenario": {"cruise_s": 5.0, "descent_s": 15.0, "duration_s": 60.0}},
+    # the forward-looking sensor and ndoab-preview (issue 23): the honest plant (the
+    # realistic preset's default, ``ideal_plant`` False) and the ideal one, both directions,
+    # the sensor's settings varied (``preview``: PreviewParams fields)
+    "preview-head-ndoab-preview-honest": {
+        "controller": "ndoab-preview", "preset": "realistic", "encounter": "head",
+        "sea_level": 5, "ideal_plant": False, "preview": {},
+        "scenario": {"cruise_s": 5.0, "descent_s": 15.0, "duration_s": 60.0}},
+    "preview-following-ndoab-preview-honest-seed2": {
+        "controller": "ndoab-preview", "preset": "realistic", "encounter": "following",
+        "sea_level": 5, "seed": 2, "ideal_plant": False, "preview": {}, "scenario": _SHORT},
+    "preview-head-ndoab-preview-ideal-dense": {
+        "controller": "ndoab-preview", "preset": "realistic", "encounter": "head",
+        "sea_level": 6, "seed": 3, "preview": {
+            "range_max_m": 150.0, "points": 56, "rate_hz": 10.0, "noise_std_m": 0.0,
+            "dropout_prob": 0.0, "shadowing": False}, "scenario": _SHORT},
+    "preview-head-ndoab-preview-ideal-sparse": {
+        "controller": "ndoab-preview", "preset": "realistic", "encounter": "head",
+        "sea_level": 5, "seed": 4, "preview": {
+            "range_min_m": 5.0, "range_max_m": 60.0, "points": 12, "rate_hz": 2.0,
+            "noise_std_m": 0.1, "dropout_prob": 0.3}, "scenario": _SHORT},
+    "preview-head-ndoab-lift-sensor-on": {
+        "controller": "ndoab-lift", "preset": "realistic", "encounter": "head",
+        "sea_level": 5, "ideal_plant": False, "preview": {}, "scenario": _SHORT},
 }
 
 SIM_CASES: dict[str, list[str]] = {
@@ -91,6 +117,9 @@ SIM_CASES: dict[str, list[str]] = {
         "--controller", "ndoab-lift", "--height-mode", "mean", "--seed", "2",
         "--radar-noise", "0.05", "--radar-dropout", "0.05", "--radar-latency", "0.03",
         "--ins-noise", "0.02", "--ins-bias-drift", "0.001"],
+    "sim-realistic-head-ndoab-preview": [
+        "--duration", "25", "--preset", "realistic", "--encounter", "head", "--sea-state", "5",
+        "--controller", "ndoab-preview", "--preview"],
 }
 
 # run inside the tree under test (cwd and PYTHONPATH): prints {case: {array: sha256}}
@@ -124,8 +153,11 @@ for name, kw in cases.items():
     if mode is not None:
         params += (("HGT_MODE", float(HEIGHT_MODES.index(mode))),)
     kw["params"] = params
+    if "preview" in kw:
+        from sitl_plant.preview import PreviewParams
+        kw["preview"] = PreviewParams(**kw["preview"])
     if "ideal_plant" in FlightSpec.__dataclass_fields__:  # the plant of before issue 21
-        kw["ideal_plant"] = True
+        kw.setdefault("ideal_plant", True)  # unless a case asks for the honest plant
     r = fly(FlightSpec(**kw))
     h = {k: sha(v) for k, v in r.series.items()}
     h["outcome"] = f"{r.outcome.value} {r.steps}"
@@ -162,6 +194,33 @@ for beam in (0.0, 40.0):
     out[f"plant-methods-beam{beam:g}"] = {"rows": sha(np.array(rows, float)),
                                           "after": sha(np.array(after, float)),
                                           "states": sha(np.array(states, float))}
+# the predictor alone (issue 23): scans of a synthetic sea, fits with and without the fade,
+# the surface and its derivatives along the track, shaped and not
+try:
+    from autopilot.preview import Predictor, PredictorParams, surface_jets
+except ImportError:
+    Predictor = None
+if Predictor is not None:
+    for label, kw in (("default", {}), ("blend-fit1", {"blend_s": 0.4, "fit_every": 1}),
+                      ("bank8-window4", {"n_freq": 8, "window_scans": 4, "k_hi_rad_m": 0.3})):
+        pred = Predictor(PredictorParams(**kw))
+        vals, models = [], []
+        for k in range(60):
+            t = 0.2 * k
+            x = 25.0 * t
+            r = 10.0 + 2.3 * np.arange(40)
+            z = (0.8 * np.cos(0.05 * (x + r) + 0.7 * t) + 0.3 * np.sin(0.21 * (x + r) - 1.4 * t)
+                 + 0.1 * np.cos(0.4 * (x + r) + 1.98 * t) - 15.0 + 0.01 * np.sin(7.0 * k + r))
+            z[(k * 7 + np.arange(40) * 3) % 11 == 0] = np.nan
+            fitted = pred.scan(t, x, 0.05 * np.sin(t), 10.0, 2.3, z)
+            models.append(pred.model.copy())
+            for tau in (0.0, 0.07, 0.5, 1.3, 3.1):
+                for wc in (0.0, 2.5):
+                    vals.append((fitted, *surface_jets(pred.model, t + tau, x + 25.0 * tau,
+                                                       25.0, wc)))
+        ms = np.concatenate(models)
+        out[f"preview-predictor-{label}"] = {"values": sha(np.array(vals, float)),
+                                     **{f"model.{f}": sha(ms[f]) for f in ms.dtype.names}}
 print(json.dumps(out))
 """
 
