@@ -333,6 +333,13 @@ def surface_jets(model: Records, t_s: float, x_m: float, u_m_s: float, wc_rad_s:
 
 
 @njit(cache=True)
+def inside_zone(m: Record, t_s: float) -> bool:
+    """Whether ``t_s`` is inside the predictable zone of the fit ``m`` (module doc; False
+    without a fit)."""
+    return m.valid and t_s - m.t_last_s <= m.horizon_s
+
+
+@njit(cache=True)
 def surface_jets_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: float
                      ) -> tuple[float, float, float, float, float, bool]:
     """The model's surface (INS frame) at ``x_m`` at ``t_s`` seen moving along the track at
@@ -341,14 +348,25 @@ def surface_jets_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: 
     zero-phase 1 / (1 + (r / wc)^4), r its encounter frequency, when ``wc_rad_s`` > 0
     (module doc). Outside the zone the values are the model's all the same; NaN without a
     fit. ``m`` a :data:`MODEL` record (the controller's ``s.pv``)."""
+    _, d0, d1, d2, d3, d4, inside = surface_jets_both_rec(m, t_s, x_m, u_m_s, wc_rad_s)
+    return d0, d1, d2, d3, d4, inside
+
+
+@njit(cache=True)
+def surface_jets_both_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: float
+                          ) -> tuple[float, float, float, float, float, float, bool]:
+    """(eta unshaped, then :func:`surface_jets_rec`'s six): the surface as fitted and as
+    shaped by ``wc_rad_s``, from one evaluation of each component's phase (the unshaped eta
+    is bit for bit :func:`surface_jets_rec`'s with ``wc_rad_s`` 0)."""
     if not m.valid:
-        return math.nan, math.nan, math.nan, math.nan, math.nan, False
+        return math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, False
     dt = t_s - m.t_fit_s
     dx = x_m - m.x_fit_m
     # the fade itself is left out of the rates: a correction of a few cm over blend_s, not a
     # motion of the sea (its rates would put the fits' differences into the feed-forward)
     w = _fade(m, t_s)[0]
     d0 = w * m.mean_m + (1.0 - w) * m.mean_old_m
+    raw0 = d0
     d1 = d2 = d3 = d4 = 0.0
     for p in range(m.n):
         r = m.omega_rad_s[p] + m.kx_rad_m[p] * u_m_s
@@ -361,17 +379,17 @@ def surface_jets_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: 
         cs, sn = math.cos(ph), math.sin(ph)
         a = w * m.a_m[p] + (1.0 - w) * m.a_old_m[p]
         b = w * m.b_m[p] + (1.0 - w) * m.b_old_m[p]
-        e = g * (a * cs + b * sn)
+        raw = a * cs + b * sn
+        e = g * raw
         e1 = g * r * (b * cs - a * sn)
         r2 = r * r
+        raw0 += raw
         d0 += e
         d1 += e1
         d2 -= r2 * e
         d3 -= r2 * e1
         d4 += r2 * r2 * e
-
-    inside = t_s - m.t_last_s <= m.horizon_s
-    return d0, d1, d2, d3, d4, inside
+    return raw0, d0, d1, d2, d3, d4, inside_zone(m, t_s)
 
 
 @njit(cache=True)

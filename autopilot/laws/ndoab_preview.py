@@ -53,7 +53,7 @@ from autopilot.laws._shared import (
 )
 from autopilot.laws.ndoab_lift import LIFT_PARAMS, lift_step
 from autopilot.paramdef import Param
-from autopilot.preview import surface_jets_rec
+from autopilot.preview import inside_zone, surface_jets_both_rec, surface_jets_rec
 from seaskim.airframe import G_M_S2
 
 _P = Param
@@ -77,10 +77,7 @@ def ndoab_preview_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
     m = s.pv
     t, xm = x.t_s, x.x_m
     ok = c.mode == 0 and m.valid and math.isfinite(xm) and math.isfinite(x.h_cal_m)
-    if ok:
-        u_gs = m.u_m_s
-        p0, _, _, _, _, inside = surface_jets_rec(m, t, xm, u_gs, 0.0)
-        ok = inside
+    ok = ok and inside_zone(m, t)
     if not ok:  # ndoab-lift's step; its u_c kept, the preview's columns NaN and off
         lift_step(c, s, att, x, out, True)
         out.extra[4] = math.nan
@@ -89,7 +86,9 @@ def ndoab_preview_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
         out.extra[7] = 0.0
         out.n_extra = 8
         return
-    s0, s1, _, _, _, _ = surface_jets_rec(m, t, xm, u_gs, pv.wc)
+    u_gs = m.u_m_s
+    # the predicted surface here as fitted (p0, recorded) and shaped (s0, its rate s1)
+    p0, s0, s1, _, _, _, _ = surface_jets_both_rec(m, t, xm, u_gs, pv.wc)
     lead = pv.lead
     _, _, a2, a3, a4, _ = surface_jets_rec(m, t + lead, xm + u_gs * lead, u_gs, pv.wc)
     fr = attitude_frame(c, att, x)
