@@ -230,6 +230,7 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
         print(f"autopilot: controller {vehicle.params.controller}, plant link on {host}:{port}"
               + (", signed" if signing else ""), file=log, flush=True)
     code = EXIT_OK
+    cpu0 = time.process_time()  # the loop's CPU time, for the summary (benchmarks)
     last_plant = None  # monotonic time of the last valid plant datagram
     link_lost = False
     plant_peer: tuple[str, int] | None = None  # the plant, once its first frame decoded
@@ -365,6 +366,7 @@ def run(vehicle: Vehicle, frame_us: int, opts: ProcessOptions, log: TextIO | Non
                 "link_counters": asdict(st.counters), "link_lost": link_lost,
                 "foreign_source": foreign, "plant_signing": signing is not None,
                 "preview_counters": asdict(endpoint.preview.counters),
+                "cpu_time_s": time.process_time() - cpu0,
                 "gcs_counters": asdict(gcs.counters), "gcs_peers_refused": peers.refused,
                 "final_mode": vehicle.mode, "radar": vehicle.controller.radar.counts(),
                 **failsafe_summary(vehicle.failsafe_log),

@@ -11,7 +11,15 @@ The older revision is checked out in a temporary git worktree and run with the s
 - ``paper_footprint``: the same with a 40 deg radar footprint (this tree only);
 - ``realistic_head``: realistic preset, level 5 head seas (before: point radar; now: the
   preset's default 40 deg footprint), and ``realistic_head_point`` (this tree, beam 0);
-- ``lockstep``: ``gcs sim`` of the paper flight (``--duration`` s), its ``rtf`` (plant loop).
+- ``preview_head``: issue 23's preview flight in-process: ndoab-preview, realistic preset
+  (the honest plant), level 5 head seas, the forward-looking sensor's defaults
+  (``gcs fly --preview``);
+- ``lockstep``: ``gcs sim`` of the paper flight (``--duration`` s), its ``rtf`` (plant loop);
+  ``lockstep_preview`` the preview flight through ``gcs sim --preview``.
+
+Beside each RTF (wall), ``rtf_cpu``: the simulated time over the CPU time (in-process: the
+flying process's ``time.process_time``; lockstep: the whole ``gcs sim`` command with its
+children, start-up included, ``RUSAGE_CHILDREN``).
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -31,13 +40,20 @@ _FLY = """
 import json, statistics, sys, time
 from gcs_tools.flight import FlightSpec, fly
 kw = json.loads(sys.argv[1])
+if "preview" in kw:
+    from sitl_plant.preview import PreviewParams
+    kw["preview"] = PreviewParams(**kw["preview"])
 spec = FlightSpec(**kw)
 fly(spec.with_(scenario=type(spec.scenario)(duration_s=5.0)))  # compile / warm up
-walls = []
+walls, cpus = [], []
 for _ in range(int(sys.argv[2])):
-    t = time.perf_counter(); r = fly(spec); walls.append(time.perf_counter() - t)
-wall = statistics.median(walls)
-print(json.dumps({"wall_s": wall, "rtf": float(r.series["t_s"][-1]) / wall}))
+    t, c = time.perf_counter(), time.process_time()
+    r = fly(spec)
+    walls.append(time.perf_counter() - t)
+    cpus.append(time.process_time() - c)
+wall, cpu = statistics.median(walls), statistics.median(cpus)
+sim_s = float(r.series["t_s"][-1])
+print(json.dumps({"wall_s": wall, "rtf": sim_s / wall, "rtf_cpu": sim_s / cpu}))
 """
 
 CASES: dict[str, tuple[dict[str, object], bool]] = {
@@ -47,6 +63,14 @@ CASES: dict[str, tuple[dict[str, object], bool]] = {
     "realistic_head": ({"preset": "realistic", "encounter": "head", "sea_level": 5}, True),
     "realistic_head_point": ({"preset": "realistic", "encounter": "head", "sea_level": 5,
                               "radar_beam_deg": 0.0}, False),
+    "preview_head": ({"controller": "ndoab-preview", "preset": "realistic", "encounter": "head",
+                      "sea_level": 5, "preview": {}}, True),
+}
+LOCKSTEP_CASES: dict[str, list[str]] = {
+    # name: gcs sim's flags beside --duration
+    "lockstep": [],
+    "lockstep_preview": ["--controller", "ndoab-preview", "--preset", "realistic",
+                         "--encounter", "head", "--sea-state", "5", "--preview"],
 }
 
 
@@ -55,19 +79,33 @@ def _env(tree: Path) -> dict[str, str]:
             "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def fly_once(tree: Path, kw: dict[str, object], repeats: int = 1) -> dict[str, float]:
-    """One process: a warm-up flight, then ``repeats`` flights of ``kw`` (their median wall)."""
+def fly_once(tree: Path, kw: dict[str, object], repeats: int = 1, check: bool = True
+             ) -> dict[str, float] | None:
+    """One process: a warm-up flight, then ``repeats`` flights of ``kw`` (their median wall);
+    None if it failed and not ``check`` (an older revision without the case's feature)."""
     out = subprocess.run([sys.executable, "-c", _FLY, json.dumps(kw), str(repeats)], cwd=tree,
-                         env=_env(tree), capture_output=True, text=True, check=True)
+                         env=_env(tree), capture_output=True, text=True, check=check)
+    if out.returncode != 0:
+        return None
     return dict(json.loads(out.stdout.strip().splitlines()[-1]))
 
 
-def lockstep_once(tree: Path, duration_s: float) -> float:
+def lockstep_once(tree: Path, duration_s: float, flags: list[str], check: bool = True
+                  ) -> dict[str, float] | None:
+    """One ``gcs sim`` flight: its ``rtf`` (the plant loop's) and ``rtf_cpu`` (the simulated
+    time over the CPU time of the whole command and its children); None as
+    :func:`fly_once`."""
     with tempfile.TemporaryDirectory() as d:
-        subprocess.run([sys.executable, "-m", "gcs_tools", "sim", "--quiet", "--out", d,
-                        "--duration", str(duration_s)], cwd=tree, env=_env(tree), check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        return float(json.loads((Path(d) / "summary.json").read_text())["rtf"])
+        ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        r = subprocess.run([sys.executable, "-m", "gcs_tools", "sim", "--quiet", "--out", d,
+                            "--duration", str(duration_s), *flags], cwd=tree, env=_env(tree),
+                           check=check, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if r.returncode != 0:
+            return None
+        summary = json.loads((Path(d) / "summary.json").read_text())
+    cpu = (ru1.ru_utime + ru1.ru_stime) - (ru0.ru_utime + ru0.ru_stime)
+    return {"rtf": float(summary["rtf"]), "rtf_cpu": float(summary["sim_time_s"]) / cpu}
 
 
 def main() -> None:
@@ -83,6 +121,8 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=708.0,
                     help="simulated seconds of each lockstep flight (default 708)")
     ap.add_argument("--json", type=Path, default=ROOT / "benchmarks/results/before_after.json")
+    ap.add_argument("--only", default="", help="only the cases whose name contains this")
+    ap.add_argument("--no-lockstep", action="store_true", help="skip the gcs sim flights")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         old = Path(tmp) / "old"
@@ -96,15 +136,27 @@ def main() -> None:
         try:
             trees = {"before": old, "after": new}
             rtf: dict[str, dict[str, list[float]]] = {"before": {}, "after": {}}
+            rtf_cpu: dict[str, dict[str, list[float]]] = {"before": {}, "after": {}}
+            cases = {k: v for k, v in CASES.items() if args.only in k}
+            lock_cases = {k: v for k, v in LOCKSTEP_CASES.items()
+                          if args.only in k and not args.no_lockstep}
             for rnd in range(args.rounds):
                 for side in (("before", "after") if rnd % 2 == 0 else ("after", "before")):
                     tree = trees[side]
-                    for name, (kw, on_old) in CASES.items():
+                    for name, (kw, on_old) in cases.items():
                         if on_old or (side == "after" and args.after is None):
-                            rtf[side].setdefault(name, []).append(
-                                fly_once(tree, kw, args.repeats)["rtf"])
-                    rtf[side].setdefault("lockstep", []).append(
-                        lockstep_once(tree, args.duration))
+                            r = fly_once(tree, kw, args.repeats, check=side == "after")
+                            if r is None:
+                                continue
+                            rtf[side].setdefault(name, []).append(r["rtf"])
+                            if "rtf_cpu" in r:
+                                rtf_cpu[side].setdefault(name, []).append(r["rtf_cpu"])
+                    for name, flags in lock_cases.items():
+                        r = lockstep_once(tree, args.duration, flags, check=side == "after")
+                        if r is None:
+                            continue
+                        rtf[side].setdefault(name, []).append(r["rtf"])
+                        rtf_cpu[side].setdefault(name, []).append(r["rtf_cpu"])
                 print(f"round {rnd + 1}/{args.rounds} done", file=sys.stderr, flush=True)
         finally:
             for tree in {old, new} - {ROOT}:
@@ -113,17 +165,20 @@ def main() -> None:
     result = {"ref": args.ref, "after": args.after or "working tree", "rounds": args.rounds,
               "repeats": args.repeats,
               "lockstep_duration_s": args.duration,
-              "rtf": rtf,
+              "rtf": rtf, "rtf_cpu": rtf_cpu, "loadavg_end": os.getloadavg(),
               "median": {side: {k: statistics.median(v) for k, v in d.items()}
-                         for side, d in rtf.items()}}
-    med = result["median"]
+                         for side, d in rtf.items()},
+              "median_cpu": {side: {k: statistics.median(v) for k, v in d.items()}
+                             for side, d in rtf_cpu.items()}}
     print(f"| case | before ({args.ref}) | after | after / before |\n|---|---|---|---|")
-    for name in [*CASES, "lockstep"]:
-        b, a = med["before"].get(name), med["after"].get(name)
-        ratio = f"{a / b:.2f}" if a and b else ""
-        if a is None:
-            continue
-        print(f"| {name} RTF | {f'{b:.0f}' if b else '-'} | {a:.0f} | {ratio} |")
+    for key, label in (("median", "RTF"), ("median_cpu", "RTF per CPU s")):
+        med = result[key]
+        for name in [*CASES, *LOCKSTEP_CASES]:
+            b, a = med["before"].get(name), med["after"].get(name)
+            ratio = f"{a / b:.2f}" if a and b else ""
+            if a is None:
+                continue
+            print(f"| {name} {label} | {f'{b:.0f}' if b else '-'} | {a:.0f} | {ratio} |")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(result, indent=2))
 

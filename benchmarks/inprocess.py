@@ -3,11 +3,17 @@
     .venv/bin/python benchmarks/inprocess.py [--flights 3] [--json FILE]
     .venv/bin/python benchmarks/inprocess.py --controller ndoab-lift --preset realistic \
         --encounter head --sea-state 7 --json benchmarks/results/inprocess_ndoab-lift.json
+    .venv/bin/python benchmarks/inprocess.py --controller ndoab-preview --preset realistic \
+        --encounter head --sea-state 5 --preview --json benchmarks/results/inprocess_preview.json
 
 The flight is what ``gcs fly`` flies with the same flags (seeds 0, 1, ...; by default the
 paper's: ndoab, paper preset, level 7, fixed encounter). Prints a table and writes JSON with
 keys ``rtf`` (median over flights) and ``controller_step_us`` (the same controller over that
-flight's sea); goal RTF >= 3000 for the paper flight (issue 14: 708 s at 100 Hz in under 0.24 s).
+flight's sea); goal RTF >= 3000 for the paper flight (issue 14: 708 s at 100 Hz in under 0.24 s),
+>= 500 for the preview flight (issue 23: ``--preview``, the forward-looking sensor's scans and
+the autopilot's prediction, flown by ndoab-preview). Beside the wall RTF, ``rtf_cpu``: the
+simulated time over the process's CPU time in the flight (``time.process_time``), what the
+flight costs when the machine is shared.
 """
 
 from __future__ import annotations
@@ -37,6 +43,8 @@ def flight_spec(args: argparse.Namespace, seed: int) -> FlightSpec:
     words = ["fly", "--controller", args.controller, "--preset", args.preset,
              "--sea-state", str(args.sea_state), "--seed", str(seed),
              "--height-mode", args.height_mode]
+    if args.preview:
+        words += ["--preview"]
     if args.encounter:
         words += ["--encounter", args.encounter]
     return spec_from_args(build_parser().parse_args(words))
@@ -75,29 +83,44 @@ def main() -> None:
     ap.add_argument("--encounter", default=None, help="fixed | head | following (gcs fly's)")
     ap.add_argument("--sea-state", type=int, default=7)
     ap.add_argument("--height-mode", default="follow", choices=("follow", "mean", "clearance"))
+    ap.add_argument("--preview", action="store_true",
+                    help="with the forward-looking sensor (gcs fly --preview)")
     args = ap.parse_args()
     walls = []
+    cpus = []
     outcomes = []
     spec = flight_spec(args, 0)
     for i in range(args.flights):
+        c0 = time.process_time()
         r = fly(flight_spec(args, i))
+        cpus.append(time.process_time() - c0)
         walls.append(r.wall_time_s)
         outcomes.append(str(r.outcome))
     wall = statistics.median(walls)
+    cpu = statistics.median(cpus)
     rtf = spec.scenario.duration_s / wall
+    rtf_cpu = spec.scenario.duration_s / cpu
     step_us = controller_step_us(spec=spec)
     print("| metric | value |\n|---|---|")
     print(f"| flights ({spec.scenario.duration_s:g} s, 100 Hz, {spec.controller}, "
-          f"{spec.preset} {spec.encounter} level {spec.sea_level}, {args.height_mode}) | "
+          f"{spec.preset} {spec.encounter} level {spec.sea_level}, {args.height_mode}"
+          f"{', preview' if args.preview else ''}) | "
           f"{args.flights} ({', '.join(outcomes)}) |")
     print(f"| wall per flight, median (s) | {wall:.3f} |")
     print(f"| wall per flight, all (s) | {', '.join(f'{w:.3f}' for w in walls)} |")
-    print(f"| real-time factor (goal >= 3000 for the paper flight) | {rtf:.0f} |")
+    print(f"| CPU per flight, all (s) | {', '.join(f'{c:.3f}' for c in cpus)} |")
+    print(f"| real-time factor (goal >= 3000 for the paper flight, >= 500 preview) | "
+          f"{rtf:.0f} |")
+    print(f"| real-time factor per CPU second | {rtf_cpu:.0f} |")
+    print(f"| load average (1 min) at the end | {os.getloadavg()[0]:.1f} |")
     print(f"| controller step (us) | {step_us:.2f} |")
     print(f"| whole frame (us) | {1e6 * wall / 70_801:.2f} |")
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({"rtf": rtf, "controller_step_us": step_us,
-                                     "wall_s": walls, "frame_us": 1e6 * wall / 70_801,
+    args.json.write_text(json.dumps({"rtf": rtf, "rtf_cpu": rtf_cpu,
+                                     "controller_step_us": step_us,
+                                     "wall_s": walls, "cpu_s": cpus,
+                                     "loadavg": os.getloadavg(), "preview": args.preview,
+                                     "frame_us": 1e6 * wall / 70_801,
                                      "flight": spec.key(), "height_mode": args.height_mode,
                                      "outcomes": outcomes}, indent=2))
 

@@ -166,6 +166,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     frame_wall_s = (1.0 / config.sensor_rate_hz / opts.speed) if opts.speed else 0.0
     clock = time.perf_counter  # one monotonic clock for pacing, timeouts and exchange times
     t_wall0 = clock()
+    cpu0 = time.process_time()  # the loop's CPU time, for the summary (benchmarks)
     print(f"sitl-plant: plant link {sock.getsockname()[0]}:{sock.getsockname()[1]} -> "
           f"{opts.autopilot_addr[0]}:{opts.autopilot_addr[1]}, "
           + (f"paced x{opts.speed:g}" if opts.speed else "lockstep"), file=log, flush=True)
@@ -334,6 +335,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
         outcome, code, write_error = Outcome.OUTPUT_ERROR, EXIT_OUTPUT, e
     finally:
         wall = clock() - t_wall0
+        cpu = time.process_time() - cpu0
         sock.close()
         stats = link.stats
         stats.retransmits, stats.late_frames = retransmits, late_frames
@@ -353,7 +355,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
                         outcome, code, write_error = Outcome.OUTPUT_ERROR, EXIT_OUTPUT, e
     summary = {
         "outcome": outcome, "frames": k + 1, "sim_time_s": plant.t_s, "wall_time_s": wall,
-        "rtf": plant.t_s / wall if wall > 0 else math.inf,
+        "rtf": plant.t_s / wall if wall > 0 else math.inf, "cpu_time_s": cpu,
         "retransmits": link.stats.retransmits, "stale_replies": link.stats.stale_replies,
         "late_frames": link.stats.late_frames,
         "exchange_us_mean": 1e6 * link.stats.exchange_s_total / max(link.stats.frames, 1),
