@@ -379,6 +379,8 @@ class PlantLinkEndpoint:
             if self._pv_pending is not None:
                 self.preview.counters.unused += 1
             self._pv_pending = self.preview.decode(data)
+            if self._pv_pending is not None:  # its frame stepped already: into the predictor
+                self._preview_scan()  # now (else it waits for that frame; docs/protocol.md)
             return None
         v = self.vehicle
         out = self._out
@@ -412,8 +414,10 @@ class PlantLinkEndpoint:
         return self._reply
 
     def _preview_scan(self) -> None:
-        """The pending scan into the predictor if it was taken at the frame just stepped (at
-        that frame's position and inertial height: what the in-process runner does)."""
+        """The pending scan into the predictor if it was taken at the frame last stepped (at
+        that frame's position and inertial height, before the next frame: what the
+        in-process runner does); a scan for a later frame stays pending, one for an earlier
+        frame is dropped."""
         assert self._pv_pending is not None
         stamp_us, r0, dr, z = self._pv_pending
         core = self.vehicle.controller.core()

@@ -1,6 +1,6 @@
 """The forward-looking sensor's message on the plant link (issue 23; docs/protocol.md,
 "Preview scan"): MAVLink common's DEBUG_FLOAT_ARRAY (id 350), one per scan, in a datagram of
-its own sent just before the sensor datagram of the frame it was taken at.
+its own sent just after the sensor datagram of the frame it was taken at.
 
     time_usec  the frame's stamp (us), as the sensor datagram's
     name       "PREVIEW"

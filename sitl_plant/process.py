@@ -235,12 +235,6 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
         while True:
             if stop:
                 raise _Stopped(stop.signame)
-            if preview is not None:  # its scan, just before the frame's sensors (issue 23)
-                scan = preview.at(k)
-                if scan is not None:
-                    send(scan)
-                    if tlog is not None:
-                        tlog.write_datagram(scan, time.time_ns() // 1000)
             t_send = clock()
             send(datagram)
             if t_send >= rows_due:  # a part-filled block too, as often as the file flushes
@@ -250,6 +244,12 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
                 if pending_replies:
                     write_pending()
                 tlog.write_frames(datagram, int(split[0]))
+            if preview is not None:  # its scan, just after the frame's sensors (issue 23):
+                scan = preview.at(k)  # made while the autopilot steps the frame
+                if scan is not None:
+                    send(scan)
+                    if tlog is not None:
+                        tlog.write_datagram(scan, time.time_ns() // 1000)
             deadline = t_wall0 + (k + 1) * frame_wall_s if opts.speed else None
             status = _frame.FRAME_STALE
             sent_at = t_send

@@ -106,3 +106,48 @@ def test_the_endpoint_counts_bad_scans_and_never_raises() -> None:
     assert ep.on_datagram(good.encode(10_000, 1, 10.0, 2.0, z)) is None
     assert ep.on_datagram(good.encode(20_000, 2, 10.0, 2.0, z)) is None
     assert ep.preview.counters.scans == 2 and ep.preview.counters.unused == 1
+
+
+def test_a_scan_counts_the_same_after_or_before_its_frame() -> None:
+    """The plant sends a frame's scan just after the frame's sensors (docs/protocol.md): the
+    autopilot, which has stepped the frame by then, puts it into the predictor at once; a
+    scan that came before its frame waits for it. Both orders leave the same fitted sea; a
+    scan for a frame gone by is dropped."""
+    from autopilot.params import ParamSet, for_paper
+    from autopilot.vehicle import PlantLinkEndpoint, Vehicle
+    from seaskim import wire
+    from seaskim.preview_wire import PreviewCodec
+
+    def endpoint() -> PlantLinkEndpoint:
+        return PlantLinkEndpoint(Vehicle(ParamSet(for_paper("ndoab-preview", 5)),
+                                         PaperScenario(), 0.01), 1, 1, 10_000)
+
+    def sensors(k: int) -> bytes:
+        w = wire.sensor_wire(k * 10_000, 15.0, 0.0, 0.25 * k, 15.0, 25.0, 0.0, 0.05, 0.0)
+        return wire.encode_sensors(w._replace(session=3), k, 1, 25)
+
+    codec = PreviewCodec(1, 25)
+    r = 10.0 + 2.3 * np.arange(40)
+    scans = {k: codec.encode(k * 10_000, k // 20, 10.0, 2.3,
+                             0.5 * np.cos(0.1 * (0.25 * k + r) + 0.01 * k) - 15.0)
+             for k in range(0, 200, 20)}
+    after, before = endpoint(), endpoint()
+    for k in range(200):
+        assert after.on_datagram(sensors(k)) is not None
+        if k in scans:
+            assert after.on_datagram(scans[k]) is None
+            assert before.on_datagram(scans[k]) is None
+        assert before.on_datagram(sensors(k)) is not None
+    pv_after = after.vehicle.controller.core()["s"]["pv"][0]
+    pv_before = before.vehicle.controller.core()["s"]["pv"][0]
+    assert pv_after["fits"] == 5 and pv_after["valid"]
+    for name in pv_after.dtype.names:
+        np.testing.assert_array_equal(pv_after[name], pv_before[name], err_msg=name)
+    for ep in (after, before):
+        assert ep.preview.counters.scans == 10 and ep.preview.counters.unused == 0
+    late = endpoint()
+    for k in range(2):
+        assert late.on_datagram(sensors(k)) is not None
+    assert late.on_datagram(scans[0]) is None
+    assert late.preview.counters.unused == 1
+    assert late.vehicle.controller.core()["s"]["pv"][0]["fits"] == 0
