@@ -247,9 +247,10 @@ def predictor_fit(cfg: Records, st: Records, model: Records) -> bool:
         w = math.sqrt(G_M_S2 * k)
         omega[2 * j], kx[2 * j] = w, k
         omega[2 * j + 1], kx[2 * j + 1] = w, -k
-    gram = np.zeros((nu, nu))
-    rhs = np.zeros(nu)
-    phi = np.empty(nu)
+    # the samples (oldest scan first), each placed relative to the phase origin
+    dts = np.empty(MAX_SCANS * MAX_POINTS)
+    dxs = np.empty(MAX_SCANS * MAX_POINTS)
+    zs = np.empty(MAX_SCANS * MAX_POINTS)
     n_pts = 0
     zz = 0.0
     for q in range(s.count):
@@ -259,21 +260,35 @@ def predictor_fit(cfg: Records, st: Records, model: Records) -> bool:
             z = s.z_m[i, j]
             if not math.isfinite(z):
                 continue
-            dx = s.x_m[i] + s.r0_m[i] + j * s.dr_m[i] - x0
-            phi[0] = 1.0
-            for p in range(nc):
-                ph = omega[p] * dt + kx[p] * dx
-                phi[1 + 2 * p] = math.cos(ph)
-                phi[2 + 2 * p] = math.sin(ph)
-            for a in range(nu):
-                fa = phi[a]
-                rhs[a] += fa * z
-                for b in range(a + 1):
-                    gram[a, b] += fa * phi[b]
+            dts[n_pts] = dt
+            dxs[n_pts] = s.x_m[i] + s.r0_m[i] + j * s.dr_m[i] - x0
+            zs[n_pts] = z
             zz += z * z
             n_pts += 1
     if n_pts < c.min_points:
         return False
+    # the basis at each sample, a row each: (1, cos p_0, sin p_0, cos p_1, ...), taken a
+    # component at a time (neighbouring samples' phases close: libm's branches predictable)
+    phi = np.empty((n_pts, nu))
+    for r in range(n_pts):
+        phi[r, 0] = 1.0
+    for p in range(nc):
+        for r in range(n_pts):
+            ph = omega[p] * dts[r] + kx[p] * dxs[r]
+            phi[r, 1 + 2 * p] = math.cos(ph)
+            phi[r, 2 + 2 * p] = math.sin(ph)
+    # the normal equations, the samples in order (the sums' bits do not depend on the order
+    # in which the basis was taken)
+    gram = np.zeros((nu, nu))
+    rhs = np.zeros(nu)
+    for r in range(n_pts):
+        row = phi[r]
+        z = zs[r]
+        for a in range(nu):
+            fa = row[a]
+            rhs[a] += fa * z
+            for b in range(a + 1):
+                gram[a, b] += fa * row[b]
     lam = c.ridge * n_pts
     for a in range(1, nu):
         gram[a, a] += lam
