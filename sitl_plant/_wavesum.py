@@ -158,3 +158,20 @@ def wave_elevation(waves: WaveComponents, t_s: float, x_m: float,
     for i in range(n):
         scratch[i] = a[i] * math.cos(w[i] * t_s + kk[i] * x_m + ph[i])
     return _pairwise_sum(scratch, 0, n)
+
+
+@njit(cache=True)
+def wave_elevations(waves: WaveComponents, t_s: float, x_m: NDArray[np.float64],
+                    terms: NDArray[np.float64], out: NDArray[np.float64]) -> None:
+    """:func:`wave_elevation` at each along-track ``x_m[j]`` at time ``t_s`` into ``out[j]``,
+    the same bits: each term ``a_i cos(p_i)`` computed as there and each point's terms added
+    in the same pairwise order; only the order in which the terms are computed differs (a
+    component at a time over the points: neighbouring points' phases are close, libm's
+    branches predictable). ``terms`` is (len(x_m), components), scratch."""
+    a, w, ph, kk = waves.amplitude_m, waves.omega_rad_s, waves.phase_rad, waves.kappa_k_rad_m
+    n = a.shape[0]
+    for i in range(n):
+        for j in range(x_m.shape[0]):
+            terms[j, i] = a[i] * math.cos(w[i] * t_s + kk[i] * x_m[j] + ph[i])
+    for j in range(x_m.shape[0]):
+        out[j] = _pairwise_sum(terms[j], 0, n)

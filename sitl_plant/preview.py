@@ -13,8 +13,8 @@ simultaneous within a scan.
 A sample is the height of the surface relative to the sensor (m, up: eta(x + r, t) -
 h_cal(t), negative), at the along-track range r ahead of the aircraft; NaN when there is no
 return (a dropout, or a shadowed point). Truth heights come from the plant's one wave sum
-(``sitl_plant._wavesum.wave_elevation``: ``wave_point``'s eta, bit for bit; any
-heading, a spread sea too). Shadowing (optional):
+(``sitl_plant._wavesum.wave_elevations``: ``wave_point``'s eta at each sample, bit for bit;
+any heading, a spread sea too). Shadowing (optional):
 a point is hidden when the surface at a nearer sample rises above the line of sight from the
 sensor to it.
 
@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from seaskim._jit import cache_depends_on
 from sitl_plant import _wavesum
-from sitl_plant._wavesum import WaveComponents, wave_elevation
+from sitl_plant._wavesum import WaveComponents, wave_elevations
 
 cache_depends_on(__file__, _wavesum.__file__)
 
@@ -96,11 +96,13 @@ def preview_scan(waves: WaveComponents, t_s: float, x_m: float, h_cal_m: float,
     (standard normal) and ``drops`` (uniform [0, 1)) are drawn by the caller, n each, every
     scan, so the stream does not depend on what is shadowed. Returns the NaN count."""
     n = out.shape[0]
-    truth = np.empty(n)
-    scratch = np.empty(waves.amplitude_m.shape[0])
+    x_j = np.empty(n)
     for j in range(n):
-        r = range_min_m + j * spacing_m
-        truth[j] = wave_elevation(waves, t_s, x_m + r, scratch) - h_cal_m
+        x_j[j] = x_m + (range_min_m + j * spacing_m)
+    truth = np.empty(n)
+    wave_elevations(waves, t_s, x_j, np.empty((n, waves.amplitude_m.shape[0])), truth)
+    for j in range(n):
+        truth[j] = truth[j] - h_cal_m
     missing = 0
     for j in range(n):
         hidden = drops[j] < dropout_prob

@@ -11,7 +11,7 @@ import pytest
 
 from autopilot.preview import Predictor, PredictorParams
 from seaskim.preview_wire import PreviewCodec, checked, wire_values
-from sitl_plant._wavesum import wave_point
+from sitl_plant._wavesum import wave_elevation, wave_elevations, wave_point
 from sitl_plant.plant import Plant, PlantConfig, random_streams
 from sitl_plant.preview import PreviewParams, add_preview_options, preview_settings, scan
 from sitl_plant.waves import sea_state, synthesize
@@ -33,6 +33,21 @@ def test_scan_is_the_wave_sum_without_errors() -> None:
     for j in (0, 7, p.points - 1):
         r = p.range_min_m + j * p.spacing_m
         assert out[j] == wave_point(waves, 12.3, 300.0 + r, 0.0, 0.0)[0] - 15.0
+
+
+def test_the_batched_wave_sum_is_the_pointwise_one_bit_for_bit() -> None:
+    """``wave_elevations`` (the scan's: the terms taken a component at a time) gives
+    ``wave_elevation``'s bits at every point, head, following and spread seas, late in a
+    long flight (phases of tens of thousands of radians)."""
+    rng = np.random.default_rng(3)
+    for waves in (_waves(), _waves(6, 0.0), _waves(5, 180.0, 10.0, seed=4)):
+        scratch = np.empty(waves.amplitude_m.shape[0])
+        for t_s in (0.0, 12.3, 707.99):
+            x = 25.0 * t_s + rng.uniform(-5.0, 150.0, 57)
+            got = np.empty(x.shape[0])
+            wave_elevations(waves, t_s, x, np.empty((x.shape[0], scratch.shape[0])), got)
+            want = np.array([wave_elevation(waves, t_s, xj, scratch) for xj in x])
+            assert np.array_equal(got, want)
 
 
 def test_shadowing_hides_points_behind_a_crest_at_grazing_angles() -> None:
