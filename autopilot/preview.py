@@ -230,6 +230,37 @@ def _blended_at(m: Record, t_s: float) -> float:
 
 
 @njit(cache=True)
+def _normal_sums(phi: NDArray[np.float64], zs: NDArray[np.float64], n_pts: int,
+                 gram: NDArray[np.float64], rhs: NDArray[np.float64]) -> None:
+    """The least-squares normal equations of the samples: the lower triangle of gram +=
+    phi^T phi and rhs += phi^T z (phi (n_pts, nu), a sample's basis a row), each element's
+    terms added in the samples' order. Four samples a pass: each element is loaded once for
+    the four products, added one after the other (the same roundings, so the same bits, as a
+    sample at a time), the Gram's rows streamed a quarter as often."""
+    nu = phi.shape[1]
+    r = 0
+    while r + 4 <= n_pts:
+        p0, p1, p2, p3 = phi[r], phi[r + 1], phi[r + 2], phi[r + 3]
+        z0, z1, z2, z3 = zs[r], zs[r + 1], zs[r + 2], zs[r + 3]
+        for a in range(nu):
+            f0, f1, f2, f3 = p0[a], p1[a], p2[a], p3[a]
+            rhs[a] = (((rhs[a] + f0 * z0) + f1 * z1) + f2 * z2) + f3 * z3
+            g = gram[a]
+            for b in range(a + 1):
+                g[b] = (((g[b] + f0 * p0[b]) + f1 * p1[b]) + f2 * p2[b]) + f3 * p3[b]
+        r += 4
+    while r < n_pts:  # the last few
+        p0 = phi[r]
+        for a in range(nu):
+            f0 = p0[a]
+            rhs[a] += f0 * zs[r]
+            g = gram[a]
+            for b in range(a + 1):
+                g[b] += f0 * p0[b]
+        r += 1
+
+
+@njit(cache=True)
 def predictor_fit(cfg: Records, st: Records, model: Records) -> bool:
     """Fit the bank to the window's samples (module doc); False if too few samples or the
     system is singular (the model is then left as it was)."""
@@ -277,18 +308,9 @@ def predictor_fit(cfg: Records, st: Records, model: Records) -> bool:
             ph = omega[p] * dts[r] + kx[p] * dxs[r]
             phi[r, 1 + 2 * p] = math.cos(ph)
             phi[r, 2 + 2 * p] = math.sin(ph)
-    # the normal equations, the samples in order (the sums' bits do not depend on the order
-    # in which the basis was taken)
     gram = np.zeros((nu, nu))
     rhs = np.zeros(nu)
-    for r in range(n_pts):
-        row = phi[r]
-        z = zs[r]
-        for a in range(nu):
-            fa = row[a]
-            rhs[a] += fa * z
-            for b in range(a + 1):
-                gram[a, b] += fa * row[b]
+    _normal_sums(phi, zs, n_pts, gram, rhs)
     lam = c.ridge * n_pts
     for a in range(1, nu):
         gram[a, a] += lam

@@ -206,6 +206,24 @@ def test_a_frozen_surface_would_be_wrong() -> None:
     assert frozen_rel > 3.0 * rel[0], (frozen_rel, rel)
 
 
+def test_the_normal_sums_are_a_sample_at_a_time_bit_for_bit() -> None:
+    """``_normal_sums`` (four samples a pass) adds each element's terms in the samples'
+    order: the same bits as the plain loop, for counts that are and are not multiples of 4."""
+    from autopilot.preview import _normal_sums
+    rng = np.random.default_rng(5)
+    for n in (1, 3, 4, 7, 322):
+        phi = rng.standard_normal((n, 65))
+        zs = rng.standard_normal(n)
+        gram, rhs = np.zeros((65, 65)), np.zeros(65)
+        _normal_sums(phi, zs, n, gram, rhs)
+        want_g, want_r = np.zeros((65, 65)), np.zeros(65)
+        for r in range(n):
+            for a in range(65):
+                want_r[a] += phi[r, a] * zs[r]
+                want_g[a, :a + 1] += phi[r, a] * phi[r, :a + 1]
+        assert np.array_equal(np.tril(gram), np.tril(want_g)) and np.array_equal(rhs, want_r)
+
+
 def test_predictor_refuses_bad_input_and_resets_on_time_going_back() -> None:
     pred = Predictor(PredictorParams(fit_every=1, min_points=10))
     z = np.full(40, -15.0)
