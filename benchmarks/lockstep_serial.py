@@ -7,12 +7,14 @@ RTF measures the scheduler) still says what a frame costs.
 
 Per frame, as the two processes do it: the plant's compiled frame (``sitl_plant._frame``:
 the reply applied, the frame integrated, the next sensor datagram, signed) and, with
-``--preview``'s sensor, its scan as a PREVIEW datagram (``sitl_plant.process._PreviewSender``,
-made after the frame's sensors); the autopilot's ``PlantLinkEndpoint.on_datagram`` on the
-sensors (decode, step, signed reply) and on the scan (decode, into the predictor). Left out:
-the sockets, the spin, the records and the tlog. Cases: the paper flight (ndoab, level 7), the
-realistic head-sea flight (level 5, honest plant) with ndoab-lift, and issue 23's preview flight
-(ndoab-preview, the sensor's defaults). The flights are interleaved, ``--rounds`` times; the
+``--preview``'s sensor, its scan as a PREVIEW datagram (``sitl_plant.process._PreviewSender``;
+handed over before the frame's sensors, which any revision's autopilot takes: in one process
+the order changes nothing, in two it changes what overlaps); the autopilot's
+``PlantLinkEndpoint.on_datagram`` on the sensors (decode, step, signed reply) and on the
+scan (decode, into the predictor). Left out: the sockets, the spin, the records and the
+tlog. Cases: the paper flight (ndoab, level 7), the realistic head-sea flight (level 5,
+honest plant) with ndoab-lift, and issue 23's preview flight (ndoab-preview, the sensor's
+defaults). The flights are interleaved, ``--rounds`` times; the
 table gives the median CPU time a frame (``time.process_time``) and each side's share (wall
 time of its calls), and an estimate of ``gcs sim``'s rtf_100hz on an idle machine: one frame's
 work plus ``--hop-us`` (a round trip of two busy-waiting processes on loopback, the spin
@@ -95,9 +97,9 @@ def fly_serial(spec: FlightSpec) -> dict[str, Any]:
         t0 = clock()
         scan = preview.at(k) if preview is not None else None
         t1 = clock()
+        if scan is not None:  # handed over first: any revision's autopilot keeps it for
+            ep.on_datagram(scan)  # its frame (the processes' order changes only the overlap)
         reply = ep.on_datagram(datagram)
-        if scan is not None:
-            ep.on_datagram(scan)
         t2 = clock()
         assert reply is not None
         status = frame_step(core, reply, ls, key, sig, streams, _NO_ROWS, buf)
@@ -133,8 +135,10 @@ def main() -> None:
                     help="round trip added per frame for the estimate (default 9 us)")
     ap.add_argument("--json", type=Path,
                     default=Path("benchmarks/results/lockstep_serial.json"))
+    ap.add_argument("--only", default="", help="only the flights whose name contains this")
     args = ap.parse_args()
-    specs = {name: spec_of(words, args.duration) for name, words in CASES.items()}
+    specs = {name: spec_of(words, args.duration) for name, words in CASES.items()
+             if args.only in name}
     for s in specs.values():
         fly_serial(s.with_(scenario=type(s.scenario)(duration_s=2.0)))
     runs: dict[str, list[dict[str, Any]]] = {name: [] for name in specs}
