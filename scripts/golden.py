@@ -318,7 +318,8 @@ def main() -> None:
         new = sorted(set(a or {}) - set(b or {}))
         extra = f" (new: {', '.join(new)})" if new else ""
         print(f"{name:<{width}}  {'yes' if same else 'NO':<9}  {len(a or {})}{diff}{extra}")
-    print(f"{len(before | after) - bad}/{len(before | after)} identical (ref {args.ref})")
+    ref = f"hashes {args.ref_hashes}" if args.ref_hashes is not None else f"ref {args.ref}"
+    print(f"{len(before | after) - bad}/{len(before | after)} identical ({ref})")
     sys.exit(1 if bad else 0)
 
 
