@@ -113,7 +113,8 @@ def main() -> None:
           f"{rtf:.0f} |")
     print(f"| real-time factor per CPU second | {rtf_cpu:.0f} |")
     print(f"| load average (1 min) at the end | {os.getloadavg()[0]:.1f} |")
-    print(f"| controller step (us) | {step_us:.2f} |")
+    note = "; no scans fed: a preview law flies its fallback" if args.preview else ""
+    print(f"| controller step (us{note}) | {step_us:.2f} |")
     print(f"| whole frame (us) | {1e6 * wall / 70_801:.2f} |")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps({"rtf": rtf, "rtf_cpu": rtf_cpu,
