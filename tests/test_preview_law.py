@@ -79,10 +79,14 @@ def test_sim_with_preview_matches_inprocess(tmp_path: Path) -> None:
     assert np.max(np.abs(sim["h_m"] - ref.series["h_m"])) <= 1e-9
     assert np.nanmax(np.abs(sim["eta_pred_m"] - ref.series["eta_pred_m"])) <= 1e-9
     assert np.any(ref.series["preview_on"] == 1.0)
-    counters = json.loads((tmp_path / "autopilot_summary.json").read_text())[
-        "preview_counters"]
+    ap_summary = json.loads((tmp_path / "autopilot_summary.json").read_text())
+    counters = ap_summary["preview_counters"]
     assert counters == {"scans": 201, "refused": 0, "bad_samples": 0, "unused": 0}
-    assert json.loads((tmp_path / "plant_summary.json").read_text())["preview"]["scans"] == 201
+    plant_summary = json.loads((tmp_path / "plant_summary.json").read_text())
+    assert plant_summary["preview"]["scans"] == 201
+    # each loop's CPU time (benchmarks/lockstep.py): spent, and no more than the run took
+    for summary, wall_s in ((plant_summary, plant_summary["wall_time_s"]), (ap_summary, 600.0)):
+        assert 0.0 < summary["cpu_time_s"] <= wall_s + 1.0
 
 
 def test_the_endpoint_counts_bad_scans_and_never_raises() -> None:
