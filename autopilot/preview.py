@@ -230,6 +230,37 @@ def _blended_at(m: Record, t_s: float) -> float:
 
 
 @njit(cache=True)
+def _normal_sums(phi: NDArray[np.float64], zs: NDArray[np.float64], n_pts: int,
+                 gram: NDArray[np.float64], rhs: NDArray[np.float64]) -> None:
+    """The least-squares normal equations of the samples: the lower triangle of gram +=
+    phi^T phi and rhs += phi^T z (phi (n_pts, nu), a sample's basis a row), each element's
+    terms added in the samples' order. Four samples a pass: each element is loaded once for
+    the four products, added one after the other (the same roundings, so the same bits, as a
+    sample at a time), the Gram's rows streamed a quarter as often."""
+    nu = phi.shape[1]
+    r = 0
+    while r + 4 <= n_pts:
+        p0, p1, p2, p3 = phi[r], phi[r + 1], phi[r + 2], phi[r + 3]
+        z0, z1, z2, z3 = zs[r], zs[r + 1], zs[r + 2], zs[r + 3]
+        for a in range(nu):
+            f0, f1, f2, f3 = p0[a], p1[a], p2[a], p3[a]
+            rhs[a] = (((rhs[a] + f0 * z0) + f1 * z1) + f2 * z2) + f3 * z3
+            g = gram[a]
+            for b in range(a + 1):
+                g[b] = (((g[b] + f0 * p0[b]) + f1 * p1[b]) + f2 * p2[b]) + f3 * p3[b]
+        r += 4
+    while r < n_pts:  # the last few
+        p0 = phi[r]
+        for a in range(nu):
+            f0 = p0[a]
+            rhs[a] += f0 * zs[r]
+            g = gram[a]
+            for b in range(a + 1):
+                g[b] += f0 * p0[b]
+        r += 1
+
+
+@njit(cache=True)
 def predictor_fit(cfg: Records, st: Records, model: Records) -> bool:
     """Fit the bank to the window's samples (module doc); False if too few samples or the
     system is singular (the model is then left as it was)."""
@@ -247,9 +278,10 @@ def predictor_fit(cfg: Records, st: Records, model: Records) -> bool:
         w = math.sqrt(G_M_S2 * k)
         omega[2 * j], kx[2 * j] = w, k
         omega[2 * j + 1], kx[2 * j + 1] = w, -k
-    gram = np.zeros((nu, nu))
-    rhs = np.zeros(nu)
-    phi = np.empty(nu)
+    # the samples (oldest scan first), each placed relative to the phase origin
+    dts = np.empty(MAX_SCANS * MAX_POINTS)
+    dxs = np.empty(MAX_SCANS * MAX_POINTS)
+    zs = np.empty(MAX_SCANS * MAX_POINTS)
     n_pts = 0
     zz = 0.0
     for q in range(s.count):
@@ -259,21 +291,26 @@ def predictor_fit(cfg: Records, st: Records, model: Records) -> bool:
             z = s.z_m[i, j]
             if not math.isfinite(z):
                 continue
-            dx = s.x_m[i] + s.r0_m[i] + j * s.dr_m[i] - x0
-            phi[0] = 1.0
-            for p in range(nc):
-                ph = omega[p] * dt + kx[p] * dx
-                phi[1 + 2 * p] = math.cos(ph)
-                phi[2 + 2 * p] = math.sin(ph)
-            for a in range(nu):
-                fa = phi[a]
-                rhs[a] += fa * z
-                for b in range(a + 1):
-                    gram[a, b] += fa * phi[b]
+            dts[n_pts] = dt
+            dxs[n_pts] = s.x_m[i] + s.r0_m[i] + j * s.dr_m[i] - x0
+            zs[n_pts] = z
             zz += z * z
             n_pts += 1
     if n_pts < c.min_points:
         return False
+    # the basis at each sample, a row each: (1, cos p_0, sin p_0, cos p_1, ...), taken a
+    # component at a time (neighbouring samples' phases close: libm's branches predictable)
+    phi = np.empty((n_pts, nu))
+    for r in range(n_pts):
+        phi[r, 0] = 1.0
+    for p in range(nc):
+        for r in range(n_pts):
+            ph = omega[p] * dts[r] + kx[p] * dxs[r]
+            phi[r, 1 + 2 * p] = math.cos(ph)
+            phi[r, 2 + 2 * p] = math.sin(ph)
+    gram = np.zeros((nu, nu))
+    rhs = np.zeros(nu)
+    _normal_sums(phi, zs, n_pts, gram, rhs)
     lam = c.ridge * n_pts
     for a in range(1, nu):
         gram[a, a] += lam
@@ -333,6 +370,13 @@ def surface_jets(model: Records, t_s: float, x_m: float, u_m_s: float, wc_rad_s:
 
 
 @njit(cache=True)
+def inside_zone(m: Record, t_s: float) -> bool:
+    """Whether ``t_s`` is inside the predictable zone of the fit ``m`` (module doc; False
+    without a fit)."""
+    return m.valid and t_s - m.t_last_s <= m.horizon_s
+
+
+@njit(cache=True)
 def surface_jets_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: float
                      ) -> tuple[float, float, float, float, float, bool]:
     """The model's surface (INS frame) at ``x_m`` at ``t_s`` seen moving along the track at
@@ -341,14 +385,25 @@ def surface_jets_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: 
     zero-phase 1 / (1 + (r / wc)^4), r its encounter frequency, when ``wc_rad_s`` > 0
     (module doc). Outside the zone the values are the model's all the same; NaN without a
     fit. ``m`` a :data:`MODEL` record (the controller's ``s.pv``)."""
+    _, d0, d1, d2, d3, d4, inside = surface_jets_both_rec(m, t_s, x_m, u_m_s, wc_rad_s)
+    return d0, d1, d2, d3, d4, inside
+
+
+@njit(cache=True)
+def surface_jets_both_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: float
+                          ) -> tuple[float, float, float, float, float, float, bool]:
+    """(eta unshaped, then :func:`surface_jets_rec`'s six): the surface as fitted and as
+    shaped by ``wc_rad_s``, from one evaluation of each component's phase (the unshaped eta
+    is bit for bit :func:`surface_jets_rec`'s with ``wc_rad_s`` 0)."""
     if not m.valid:
-        return math.nan, math.nan, math.nan, math.nan, math.nan, False
+        return math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, False
     dt = t_s - m.t_fit_s
     dx = x_m - m.x_fit_m
     # the fade itself is left out of the rates: a correction of a few cm over blend_s, not a
     # motion of the sea (its rates would put the fits' differences into the feed-forward)
     w = _fade(m, t_s)[0]
     d0 = w * m.mean_m + (1.0 - w) * m.mean_old_m
+    raw0 = d0
     d1 = d2 = d3 = d4 = 0.0
     for p in range(m.n):
         r = m.omega_rad_s[p] + m.kx_rad_m[p] * u_m_s
@@ -361,17 +416,17 @@ def surface_jets_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_rad_s: 
         cs, sn = math.cos(ph), math.sin(ph)
         a = w * m.a_m[p] + (1.0 - w) * m.a_old_m[p]
         b = w * m.b_m[p] + (1.0 - w) * m.b_old_m[p]
-        e = g * (a * cs + b * sn)
+        raw = a * cs + b * sn
+        e = g * raw
         e1 = g * r * (b * cs - a * sn)
         r2 = r * r
+        raw0 += raw
         d0 += e
         d1 += e1
         d2 -= r2 * e
         d3 -= r2 * e1
         d4 += r2 * r2 * e
-
-    inside = t_s - m.t_last_s <= m.horizon_s
-    return d0, d1, d2, d3, d4, inside
+    return raw0, d0, d1, d2, d3, d4, inside_zone(m, t_s)
 
 
 @njit(cache=True)

@@ -166,6 +166,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
     frame_wall_s = (1.0 / config.sensor_rate_hz / opts.speed) if opts.speed else 0.0
     clock = time.perf_counter  # one monotonic clock for pacing, timeouts and exchange times
     t_wall0 = clock()
+    cpu0 = time.process_time()  # the loop's CPU time, for the summary (benchmarks)
     print(f"sitl-plant: plant link {sock.getsockname()[0]}:{sock.getsockname()[1]} -> "
           f"{opts.autopilot_addr[0]}:{opts.autopilot_addr[1]}, "
           + (f"paced x{opts.speed:g}" if opts.speed else "lockstep"), file=log, flush=True)
@@ -234,12 +235,6 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
         while True:
             if stop:
                 raise _Stopped(stop.signame)
-            if preview is not None:  # its scan, just before the frame's sensors (issue 23)
-                scan = preview.at(k)
-                if scan is not None:
-                    send(scan)
-                    if tlog is not None:
-                        tlog.write_datagram(scan, time.time_ns() // 1000)
             t_send = clock()
             send(datagram)
             if t_send >= rows_due:  # a part-filled block too, as often as the file flushes
@@ -249,6 +244,12 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
                 if pending_replies:
                     write_pending()
                 tlog.write_frames(datagram, int(split[0]))
+            if preview is not None:  # its scan, just after the frame's sensors (issue 23):
+                scan = preview.at(k)  # made while the autopilot steps the frame
+                if scan is not None:
+                    send(scan)
+                    if tlog is not None:
+                        tlog.write_datagram(scan, time.time_ns() // 1000)
             deadline = t_wall0 + (k + 1) * frame_wall_s if opts.speed else None
             status = _frame.FRAME_STALE
             sent_at = t_send
@@ -334,6 +335,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
         outcome, code, write_error = Outcome.OUTPUT_ERROR, EXIT_OUTPUT, e
     finally:
         wall = clock() - t_wall0
+        cpu = time.process_time() - cpu0
         sock.close()
         stats = link.stats
         stats.retransmits, stats.late_frames = retransmits, late_frames
@@ -353,7 +355,7 @@ def run(config: PlantConfig, opts: RunOptions, log: TextIO | None = None) -> int
                         outcome, code, write_error = Outcome.OUTPUT_ERROR, EXIT_OUTPUT, e
     summary = {
         "outcome": outcome, "frames": k + 1, "sim_time_s": plant.t_s, "wall_time_s": wall,
-        "rtf": plant.t_s / wall if wall > 0 else math.inf,
+        "rtf": plant.t_s / wall if wall > 0 else math.inf, "cpu_time_s": cpu,
         "retransmits": link.stats.retransmits, "stale_replies": link.stats.stale_replies,
         "late_frames": link.stats.late_frames,
         "exchange_us_mean": 1e6 * link.stats.exchange_s_total / max(link.stats.frames, 1),
