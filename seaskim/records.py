@@ -9,6 +9,7 @@ is ignored on reading.
 from __future__ import annotations
 
 import json
+import os
 import struct
 import time
 from collections.abc import Sequence
@@ -140,9 +141,10 @@ class RecordTail:
     """Incremental reader of a record file that another process is still writing.
 
     ``read_new()`` returns the whole rows appended since the last call (``{column: array}``,
-    empty arrays when nothing new or the file does not exist yet); a row torn by a flush in
-    progress is kept for the next call. A file that shrinks (a new run overwrote it) is read
-    again from its start.
+    empty arrays when nothing new or the file does not exist yet), at most ``max_rows`` of
+    them when given (the rest stay for the next call: :meth:`rows_waiting`); a row torn by a
+    flush in progress is kept for the next call. A file that shrinks (a new run overwrote it)
+    is read again from its start.
     """
 
     def __init__(self, stem: Path) -> None:
@@ -159,8 +161,21 @@ class RecordTail:
                 return None  # not written yet (or half written)
         return self.columns
 
-    def read_new(self) -> dict[str, NDArray[np.float64]]:
-        """Rows appended since the last call, as {column: float64 array}."""
+    def rows_waiting(self) -> int:
+        """Whole rows on disk not read yet (0 before the file or its header exists)."""
+        cols = self._header()
+        if cols is None:
+            return 0
+        try:
+            size = os.stat(f"{self.stem}.f64").st_size
+        except OSError:
+            return 0
+        start = self._offset if size >= self._offset else 0  # truncated: read from the start
+        return (size - start) // (8 * len(cols))
+
+    def read_new(self, max_rows: int | None = None) -> dict[str, NDArray[np.float64]]:
+        """Rows appended since the last call (at most ``max_rows``), as {column: float64
+        array}."""
         cols = self._header()
         if cols is None:
             return {}
@@ -172,6 +187,8 @@ class RecordTail:
                     self._offset = 0
                     self.rows_read = 0
                 n = (size - self._offset) // row_bytes
+                if max_rows is not None:
+                    n = min(n, max(max_rows, 0))
                 f.seek(self._offset)
                 raw = f.read(n * row_bytes)
         except OSError:

@@ -50,16 +50,23 @@ class _Tail:
 
     def __init__(self) -> None:
         self.t_s = 0.0
+        self.more = False  # nothing left on disk after a read
 
-    def read(self, final: bool = False) -> Series:
+    def read(self, final: bool = False, max_rows: int | None = None) -> Series:
         s = _series(self.t_s, RATE_HZ)
         self.t_s += 1.0
         return s
 
 
+class _Rec:
+    def flush(self, timeout_sec: float = 0.0) -> None:
+        pass
+
+
 class _Logger:
     def __init__(self) -> None:
         self.batches: list[Series] = []
+        self.rec = _Rec()
         self.t_end_s = 0.0
         self.panels: set[str] = set()  # no optional review panel joins in flight
 

@@ -102,32 +102,49 @@ def _take(d: dict[str, NDArray[np.float64]], sel: NDArray[np.bool_]
     return {k: v[sel] for k, v in d.items()}
 
 
+def _room(d: dict[str, NDArray[np.float64]], max_rows: int | None) -> int | None:
+    """How many more rows a record may read with ``d`` held (None: no bound)."""
+    return None if max_rows is None else max_rows - (len(next(iter(d.values()))) if d else 0)
+
+
 class SimRecordTail:
     """The rows of a running ``gcs sim`` read so far, joined like
     :func:`gcs_tools.flight.merged_series` (a frame waits until the autopilot's row for it
-    is on disk too, or the flight is over)."""
+    is on disk too, or the flight is over).
+
+    ``read(max_rows=N)`` holds at most N rows of each record (read, not merged yet), however
+    far ahead the flight is; :attr:`more` then says whether rows are still on disk."""
 
     def __init__(self, out: Path) -> None:
         self.truth = RecordTail(out / "plant_truth")
         self.dbg = RecordTail(out / "autopilot_debug")
         self._p = _Pending()
+        self.more = False
 
-    def read(self, final: bool = False) -> Series | None:
-        self._p.truth = _cat(self._p.truth, self.truth.read_new())
-        self._p.dbg = _cat(self._p.dbg, self.dbg.read_new())
+    def read(self, final: bool = False, max_rows: int | None = None) -> Series | None:
+        """The frames ready since the last call (None if none). ``final``: the flight is over,
+        every frame read goes out, with its autopilot row or without; with ``max_rows``, once
+        both records are read to their end."""
+        self._p.truth = _cat(self._p.truth, self.truth.read_new(_room(self._p.truth, max_rows)))
+        self._p.dbg = _cat(self._p.dbg, self.dbg.read_new(_room(self._p.dbg, max_rows)))
+        self.more = max_rows is not None and (self.truth.rows_waiting() > 0
+                                              or self.dbg.rows_waiting() > 0)
+        at_end = final and not self.more
         tr = self._p.truth
         if not tr or len(tr["time_usec"]) == 0:
             return None
         dbg = self._p.dbg
-        if not dbg and self.dbg.columns is None and not final:
+        if not dbg and self.dbg.columns is None and not at_end:
             return None
         if not dbg:
             from autopilot.vehicle import DEBUG_COLUMNS
 
             dbg = {c: np.zeros(0) for c in DEBUG_COLUMNS}
         last = dbg["time_usec"][-1] if len(dbg["time_usec"]) else -math.inf
-        ready = np.ones(len(tr["time_usec"]), bool) if final else tr["time_usec"] <= last
+        ready = np.ones(len(tr["time_usec"]), bool) if at_end else tr["time_usec"] <= last
         if not ready.any():
+            if final and self.more:  # a plant's frames beyond the autopilot's last row,
+                return self.read(True)  # more than max_rows of them: read to the end at once
             return None
         done = _take(tr, ready)
         series = merge_records(done, dbg)

@@ -3,6 +3,7 @@ gcs process that tails the record files."""
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 import threading
@@ -41,6 +42,10 @@ FILE_BATCH_S = 60.0
 FILE_MAX_WAIT_S = 5.0
 """``file`` only: the longest (wall s) rows wait in the gcs before they go to the file."""
 
+FLUSH_TIMEOUT_S = 20.0
+"""``file`` only: the longest a batch may take to reach the file before the logging gives up
+(a full disk: rerun's writer has died)."""
+
 
 def _concat(parts: list[Series]) -> Series:
     if len(parts) == 1:
@@ -74,6 +79,11 @@ class SimRerun:
     the gcs's memory grows with the number of batches, not with the rows (docs/benchmarks.md,
     "gcs sim: memory with rerun on").
 
+    ``file`` alone, the rows are read at most one batch at a time, however far ahead the
+    flight is (lockstep flies at 100-300x), and each batch is flushed to the file before the
+    next is read: what the gcs holds of the recording in flight is one batch, not what a
+    second (or a starved, niced thread's minute) of lockstep wrote.
+
     The file grows as the flight goes (a killed gcs leaves what was sent, readable with
     ``RrdReader(...).stream()``); :meth:`finish` drains the rest, adds the events, modes and
     outcome, and closes it with its footer. ``gcs review OUT`` rebuilds it from the records.
@@ -90,6 +100,12 @@ class SimRerun:
         self.batch_s = (0.0 if live else FILE_BATCH_S) if batch_s is None else batch_s
         self.max_wait_s = (period_s if live else FILE_MAX_WAIT_S) if max_wait_s is None \
             else max_wait_s
+        # file alone: reads of one batch at most (rows), each batch flushed before the next
+        self.bounded = not live
+        self.max_rows = (int(math.ceil(self.batch_s * spec.sensor_rate_hz)) + 1
+                         if self.bounded and math.isfinite(self.batch_s) and self.batch_s > 0
+                         else None)
+        self._flush_failed = False
         self._waiting: list[Series] = []  # rows read, not sent yet
         self._waiting_since = 0.0  # monotonic s of the oldest
         self.rrd = out / "flight.rrd"
@@ -135,27 +151,50 @@ class SimRerun:
                                             optional=sorted(self._panels)))
 
     def _pump(self, final: bool) -> None:
-        s = self.tail.read(final)
-        now = time.monotonic()
+        """Read what the flight has written (a batch at most per read, file alone) and send
+        each batch that is due."""
+        while True:
+            s = self.tail.read(final, None if self.max_rows is None else max(
+                self.max_rows - sum(len(w["t_s"]) for w in self._waiting), 1))
+            self._queue(s)
+            more = self.tail.more
+            self._send_due(final and not more)
+            if not more or s is None:
+                break
+        if final and self.tail.more:  # records a bounded read cannot finish: all at once
+            self._queue(self.tail.read(True))
+            self._send_due(True)
+
+    def _queue(self, s: Series | None) -> None:
         if s is not None and len(s["t_s"]):
             if not self._waiting:
-                self._waiting_since = now
+                self._waiting_since = time.monotonic()
             self._waiting.append(s)
+
+    def _send_due(self, final: bool) -> None:
         if not self._waiting or self.logger is None:
             return
         span_s = float(self._waiting[-1]["t_s"][-1] - self._waiting[0]["t_s"][0])
         # the first rows go out at once: the file shows the flight has started (its first
         # events and mode) within a second or two, as a viewer does
         if final or self.batches == 0 or span_s >= self.batch_s \
-                or now - self._waiting_since >= self.max_wait_s:
+                or time.monotonic() - self._waiting_since >= self.max_wait_s:
             batch, self._waiting = _concat(self._waiting), []
             self.logger.log_series(batch)
+            del batch
             if not self.logger.panels <= self._panels:
                 # a law or mode changed in flight: its panel joins the layout
                 self._panels |= self.logger.panels
                 self._send_blueprint(self.logger.rec)
             log_progress(self.logger, self.spec)
             self.batches += 1
+            if self.bounded:
+                # the batch on disk before the next is read: rerun's queues hold one batch
+                try:
+                    self.logger.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+                except Exception:
+                    self._flush_failed = True
+                    raise
 
     def _loop(self) -> None:
         lower_priority()
@@ -179,6 +218,9 @@ class SimRerun:
         self._thread.join()
         if self.logger is None:
             return
+        if self._flush_failed:  # rerun's writer is gone (a full disk): as below
+            self._give_up()
+            return
         try:
             if self.error is None:
                 self._pump(True)
@@ -194,10 +236,15 @@ class SimRerun:
             # (its exit hook, disconnect, the stream's __del__): seen on a 4 MiB tmpfs, gcs
             # never exited. The recording is kept alive, its hook removed, and the process
             # ends without finalising it (gcs_tools.__main__, STUCK_RECORDINGS).
-            import rerun
+            self._give_up()
 
-            rerun.unregister_shutdown()
-            STUCK_RECORDINGS.append(self.logger.rec)
+    def _give_up(self) -> None:
+        """Keep the recording alive, unhooked: rerun would block on it for ever."""
+        import rerun
+
+        assert self.logger is not None
+        rerun.unregister_shutdown()
+        STUCK_RECORDINGS.append(self.logger.rec)
 
     def stop_server(self) -> None:
         if self.server is not None:
