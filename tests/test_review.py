@@ -194,8 +194,9 @@ def test_events_modes_and_properties(flight_rrd: Path) -> None:
                                                                       "AUTO: descent"]
     b = next(iter(RrdReader(flight_rrd).stream().filter(content="/__properties/run")))
     batch = b.to_record_batch()
-    seed = next(c for c in batch.schema.names if c.endswith("seed"))
-    assert batch.column(seed).to_pylist() == [[0.0]]
+    run = next(c for c in batch.schema.names if c.endswith("run"))  # one struct a group
+    [[props]] = batch.column(run).to_pylist()
+    assert props["seed"] == 0.0 and props["controller"] == "ndoab"
 
 
 def test_3d_view_is_logged(flight_rrd: Path) -> None:

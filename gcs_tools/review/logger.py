@@ -9,6 +9,7 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 from numpy.typing import NDArray
 
@@ -69,7 +70,7 @@ def software_versions() -> dict[str, str]:
     return out
 
 
-def any_values(d: dict[str, Any]) -> rr.AnyValues:
+def _clean(d: dict[str, Any]) -> dict[str, Any]:
     clean: dict[str, Any] = {}
     for k, v in d.items():
         if isinstance(v, bool):
@@ -78,7 +79,23 @@ def any_values(d: dict[str, Any]) -> rr.AnyValues:
             clean[k] = float(v) if isinstance(v, int) else v
         elif v is not None:
             clean[k] = json.dumps(v, default=str)
-    return rr.AnyValues(**clean)
+    return clean
+
+
+def any_values(d: dict[str, Any]) -> rr.AnyValues:
+    return rr.AnyValues(**_clean(d))
+
+
+def property_values(group: str, d: dict[str, Any]) -> rr.AnyValues:
+    """One group of recording properties as one component named ``group``: a struct of its
+    keys (booleans as "true"/"false", integers as floats, other values as JSON).
+
+    Not a component per key: rerun's file sink (0.41) keeps in memory, until the file is
+    closed, a footer entry for every chunk with a column for every component of the
+    recording, so ~100 flat properties cost ~4 kB for each chunk of a flight (~39 a batch)
+    and the gcs grew with the flight; as five structs, ~0.6 kB a chunk (docs/benchmarks.md,
+    2026-12-24)."""
+    return rr.AnyValues(**{group: pa.array([_clean(d)])})
 
 
 def spec_properties(spec: FlightSpec) -> dict[str, Any]:
@@ -155,8 +172,9 @@ class FlightLogger:
         """Static parts: properties, view coordinates, the aircraft's shape, the sea's mesh
         topology."""
         for name, values in (properties or {}).items():
-            self.rec.send_property(name if not self.label else f"{self.label}/{name}",
-                                   any_values(values))
+            if values:
+                self.rec.send_property(name if not self.label else f"{self.label}/{name}",
+                                       property_values(name, values))
         if self.view is not None:
             v = self.view
             self.rec.log(self.path("world"), rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -388,8 +406,8 @@ def finish_flight(log: FlightLogger, spec: FlightSpec | None, outcome: str,
     log.log_events(ev)
     log.log_modes(mode_changes(scenario, log.t_end_s, outcome, ev))
     name = "outcome" if not log.label else f"{log.label}/outcome"
-    log.rec.send_property(name, any_values({"outcome": outcome, "frames": log.rows,
-                                             "sim_time_s": log.t_end_s}))
+    log.rec.send_property(name, property_values("outcome", {
+        "outcome": outcome, "frames": log.rows, "sim_time_s": log.t_end_s}))
 
 
 def log_result(rec: rr.RecordingStream, result: FlightResult, **kw: Any) -> FlightLogger:
