@@ -253,9 +253,12 @@ def test_parse_sink() -> None:
             parse_sink(bad)
 
 
-def test_record_tail_joins_like_merged_series(tmp_path: Path) -> None:
+@pytest.mark.parametrize("max_rows", [None, 7])
+def test_record_tail_joins_like_merged_series(tmp_path: Path, max_rows: int | None) -> None:
     """Truth and debug rows reach the disk in any order and in torn pieces: the rows read so
-    far, joined batch by batch, are merged_series of the whole files."""
+    far, joined batch by batch, are merged_series of the whole files; read ``max_rows`` at a
+    time (what gcs sim --rerun file does), no read gives more, and the rest stays on disk
+    until the final reads (until ``more`` is false)."""
     rng = np.random.default_rng(1)
     n = 500
     stamps = np.arange(n) * 10_000.0
@@ -281,11 +284,11 @@ def test_record_tail_joins_like_merged_series(tmp_path: Path) -> None:
         if step % 5 == 0:  # half a row on disk
             with open(tmp_path / "plant_truth.f64", "ab") as f:
                 f.write(struct.pack("<3d", 1.0, 2.0, 3.0))
-            s = tail.read()
+            s = tail.read(max_rows=max_rows)
             with open(tmp_path / "plant_truth.f64", "r+b") as f:
                 f.truncate(f.seek(0, 2) - 24)
         else:
-            s = tail.read()
+            s = tail.read(max_rows=max_rows)
         if s is not None:
             got.append(s)
     for row in truth[ti:]:
@@ -294,11 +297,17 @@ def test_record_tail_joins_like_merged_series(tmp_path: Path) -> None:
         dw.append(row)
     tw.close()
     dw.close()
-    s = tail.read(final=True)
-    if s is not None:
-        got.append(s)
+    while True:
+        s = tail.read(final=True, max_rows=max_rows)
+        if s is not None:
+            got.append(s)
+        if not tail.more:
+            break
     want = merged_series(tmp_path)
     assert len(got) > 5
+    if max_rows is not None:
+        assert max(len(g["t_s"]) for g in got) <= max_rows
+        assert len(got) >= n // max_rows
     for k in want:
         joined = np.concatenate([g[k] for g in got])
         assert np.array_equal(joined, want[k], equal_nan=True), k

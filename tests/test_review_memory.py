@@ -59,8 +59,31 @@ class _Tail:
 
 
 class _Rec:
+    def __init__(self) -> None:
+        self.flushes = 0
+
     def flush(self, timeout_sec: float = 0.0) -> None:
-        pass
+        self.flushes += 1
+
+
+class _Backlog:
+    """``seconds`` of frames already on disk (lockstep far ahead of the reader)."""
+
+    def __init__(self, seconds: int) -> None:
+        self.all = _series(0.0, seconds * RATE_HZ)
+        self.at = 0
+        self.sizes: list[int] = []
+
+    @property
+    def more(self) -> bool:
+        return self.at < len(self.all["t_s"])
+
+    def read(self, final: bool = False, max_rows: int | None = None) -> Series | None:
+        n = len(self.all["t_s"]) - self.at if max_rows is None else max_rows
+        s = {k: v[self.at:self.at + n] for k, v in self.all.items()}
+        self.at += len(s["t_s"])
+        self.sizes.append(len(s["t_s"]))
+        return s if len(s["t_s"]) else None
 
 
 class _Logger:
@@ -104,6 +127,25 @@ def test_file_alone_sends_a_minute_of_simulated_time_per_batch(tmp_path: Path) -
     t = np.concatenate([b["t_s"] for b in batches])
     np.testing.assert_array_equal(t, np.concatenate([_series(i, RATE_HZ)["t_s"]
                                                      for i in range(151)]))
+
+
+def test_file_alone_reads_a_backlog_one_batch_at_a_time(tmp_path: Path) -> None:
+    """Given 10 simulated minutes already on disk when the thread looks (lockstep ahead of
+    it), when the file is the only sink, then no read holds more than one batch of rows, every
+    batch is flushed before the next read, and every frame goes out once, in order."""
+    live = SimRerun(tmp_path, FlightSpec(), "file", max_wait_s=math.inf)
+    live.tail = _Backlog(600)  # type: ignore[assignment]
+    log = _Logger()
+    live.logger = log  # type: ignore[assignment]
+    live._pump(False)
+    live._pump(True)  # the flight's end: the last, shorter batch
+    batch_rows = FILE_BATCH_S * RATE_HZ + 1
+    assert max(live.tail.sizes) <= batch_rows, live.tail.sizes  # type: ignore[attr-defined]
+    assert max(len(b["t_s"]) for b in log.batches) <= batch_rows
+    assert len(log.batches) >= 600 / FILE_BATCH_S
+    assert log.rec.flushes == len(log.batches)
+    np.testing.assert_array_equal(np.concatenate([b["t_s"] for b in log.batches]),
+                                  _series(0.0, 600 * RATE_HZ)["t_s"])
 
 
 @pytest.mark.parametrize("kind", ["connect", "serve"])
