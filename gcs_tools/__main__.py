@@ -19,6 +19,11 @@ import os  # noqa: E402
 # (sitl-plant, autopilot) and be set before numpy loads its BLAS.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+# rerun's allocator (mimalloc, in rerun_bindings) gives freed pages back at once instead of
+# after 1 s: its threads sleep between batches, so the delayed purge rarely ran, and with the
+# file sink's footer index interleaved, gcs sim's RSS grew with the flight (~30 MB per 4
+# simulated hours; docs/benchmarks.md, 2026-12-24). Read when rerun is first imported.
+os.environ.setdefault("MIMALLOC_PURGE_DELAY", "0")
 
 import sys  # noqa: E402
 
