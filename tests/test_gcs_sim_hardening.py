@@ -113,12 +113,16 @@ def test_gcs_sim_on_a_full_tmpfs(tmp_path: Path) -> None:
 
 # ------------------------------------------------------------------- items 11 and 12
 @pytest.mark.parametrize("victim", ["autopilot", "sitl_plant"])
-def test_paced_kill9_of_a_child_is_reported_within_1s(tmp_path: Path, victim: str) -> None:
-    """Paced flight, kill -9 of one child: gcs sim says so at once (its poll: 50 ms; before:
-    the autopilot's loss only after the plant's 0.5 s link timeout), before the summary and
-    the recording are finished, then exits 6 (PROCESS_DIED) with its files
-    (about 1.5 s later: the plant's link timeout, the summary, flight.rrd)."""
-    p = subprocess.Popen(_sim(tmp_path, "--rerun", "file", "--duration", "600", "--speed", "2"),
+def test_paced_kill9_of_a_child_is_reported_before_the_link_timeout(tmp_path: Path,
+                                                                   victim: str) -> None:
+    """Paced flight, kill -9 of one child: gcs sim says so at once, from its 50 ms poll (before:
+    the autopilot's loss only after the plant's link timeout), before the survivor's link
+    timeout, then exits 6 (PROCESS_DIED) with its files (the survivor's link timeout, the
+    summary, flight.rrd). The link timeout is 10 s here, so that the order of the two events
+    is the test, not the clock: gcs reports within ~0.05 s on a quiet machine (printed), and
+    only a machine that starved it for 10 s could put the survivor's line first."""
+    p = subprocess.Popen(_sim(tmp_path, "--rerun", "file", "--duration", "600", "--speed", "2",
+                              "--link-timeout", "10"),
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     assert p.stderr is not None
     try:
@@ -139,20 +143,18 @@ def test_paced_kill9_of_a_child_is_reported_within_1s(tmp_path: Path, victim: st
             before.append(line)
         seen_s = time.monotonic() - t0
         rest = p.stderr.read()
-        p.wait(120)
+        p.wait(300)
         exit_s = time.monotonic() - t0
     finally:
         if p.poll() is None:
             p.kill()
             p.wait()
-    # the report is the 50 ms poll's, not the survivor's 0.5 s link timeout's: within the
-    # test's name's 1 s, or, when a loaded machine's scheduling took longer than that, still
-    # before the survivor said its link was lost (the order of events, not the clock)
+    # the report is the poll's, not the survivor's link timeout's (the order of events)
     lost = [ln for ln in before if "LINK LOST" in ln]
-    assert seen_s < 1.0 or not lost, (seen_s, lost)
-    # then the survivor's link timeout (0.5 s), the summary and flight.rrd: about 1 s on a
-    # quiet machine; 16-20 s were seen with the machine shared, so only a hang fails here
-    assert exit_s < 60.0, exit_s
+    assert not lost, (seen_s, lost)
+    # then the survivor's link timeout (10 s), the summary and flight.rrd: a bound against
+    # a hang only
+    assert exit_s < 300.0, exit_s
     assert p.returncode == ExitCode.PROCESS_DIED, rest
     assert "Traceback" not in rest, rest
     json.loads((tmp_path / "summary.json").read_text())

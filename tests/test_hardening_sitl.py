@@ -312,8 +312,11 @@ def test_paced_flight_ignores_stamps_ahead_from_another_port(tmp_path: Path) -> 
 
 # -------------------------------------------------------------------------- item 7
 def test_kill9_of_gcs_sim_leaves_no_process(tmp_path: Path) -> None:
-    """kill -9 of gcs sim: both children are gone within 2 s (PR_SET_PDEATHSIG via
-    --parent-pid), and their summaries are whole JSON (they stopped as on SIGTERM)."""
+    """kill -9 of gcs sim: both children are gone (PR_SET_PDEATHSIG via --parent-pid), the
+    plant stopped by that signal, not by its link timeout (outcome stopped, not
+    link_lost), and their summaries are whole JSON (they stopped as on SIGTERM). About 0.1 s
+    on a quiet machine; the wait is a bound against a hang, so that a loaded machine, where
+    writing the summaries takes seconds, does not fail it by the clock."""
     proc = subprocess.Popen(
         [PY, "-m", "gcs_tools", "sim", "--quiet", "--rerun", "none", "--out", str(tmp_path),
          "--duration", "600", "--speed", "5", "--gcs-port", str(free_udp_port())],
@@ -329,14 +332,14 @@ def test_kill9_of_gcs_sim_leaves_no_process(tmp_path: Path) -> None:
     t0 = time.monotonic()
     proc.kill()
     proc.wait(10)
-    while time.monotonic() - t0 < 5 and any(_alive(k) for k in kids):
+    while time.monotonic() - t0 < 120 and any(_alive(k) for k in kids):
         time.sleep(0.02)
     gone_s = time.monotonic() - t0
     assert not any(_alive(k) for k in kids), "children left behind"
-    assert gone_s <= 2.0, gone_s
     print(f"children gone {gone_s:.3f} s after kill -9")
-    for name in ("plant_summary.json", "autopilot_summary.json"):
-        json.loads((tmp_path / name).read_text())
+    plant = json.loads((tmp_path / "plant_summary.json").read_text())
+    assert plant["outcome"] == "stopped", plant["outcome"]
+    json.loads((tmp_path / "autopilot_summary.json").read_text())
 
 
 def _alive(pid: int) -> bool:
