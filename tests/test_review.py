@@ -60,6 +60,7 @@ from gcs_tools.review.plots import PLOTS  # noqa: E402
 from gcs_tools.review.scene import flight_waves, surface_eta_m  # noqa: E402
 from gcs_tools.review.server import _listening, _wait_port, rerun_cli, stop_server  # noqa: E402
 from gcs_tools.review.simfiles import SimRecordTail  # noqa: E402
+from gcs_tools.review.simlive import FILE_BATCH_S, FILE_MAX_WAIT_S  # noqa: E402
 from gcs_tools.review.tlog import tlog_to_rrd  # noqa: E402
 from seaskim.records import RecordWriter  # noqa: E402
 from sitl_plant.plant import Plant  # noqa: E402
@@ -436,7 +437,7 @@ def test_compare_overlays_runs_under_their_labels(sim20: Path, tmp_path: Path) -
 
 def _start(out: Path) -> subprocess.Popen[str]:
     return subprocess.Popen([PY, "-m", "gcs_tools", "sim", "--quiet", "--out", str(out),
-                             "--speed", "5", "--duration", "60"], stdout=subprocess.PIPE,
+                             "--speed", "5", "--duration", "900"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=ENV, start_new_session=True)
 
 
@@ -478,7 +479,8 @@ def test_killed_gcs_leaves_a_readable_flight_rrd_up_to_the_last_flush(tmp_path: 
         # at least one more batch after the records got there, and that batch written out
         # whole (a kill -9 in the middle of a batch's write leaves a torn last message, which
         # rerun's reader refuses: then `gcs review OUT` rebuilds the file, checked below)
-        wait_growth(tmp_path / "flight.rrd", (tmp_path / "flight.rrd").stat().st_size)
+        wait_growth(tmp_path / "flight.rrd", (tmp_path / "flight.rrd").stat().st_size,
+                    timeout_s=600.0)
         wait_settled(tmp_path / "flight.rrd")
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
@@ -488,9 +490,10 @@ def test_killed_gcs_leaves_a_readable_flight_rrd_up_to_the_last_flush(tmp_path: 
     with pytest.warns(RerunWarning, match="no footer"):  # the gcs could not close it
         t, v = read_scalars(tmp_path / "flight.rrd", "/height/tracking_m")
     n = len(t)
-    # file batches go out every 60 simulated s or 5 s wall (25 s simulated at 5x), the
-    # records flush every 0.5 s
-    assert t[-1] / 1e9 >= t_last_s - 30.0, (t[-1] / 1e9, t_last_s)
+    # file batches go out every FILE_BATCH_S simulated s or FILE_MAX_WAIT_S wall (x5 at 5x),
+    # the records flush every 0.5 s
+    assert t[-1] / 1e9 >= t_last_s - min(FILE_BATCH_S, 5 * FILE_MAX_WAIT_S) - 5.0, \
+        (t[-1] / 1e9, t_last_s)
     assert n >= 1500
     assert np.array_equal(t, ns(series["t_s"][:n]))
     assert np.array_equal(v[:, column("height/tracking_m", "h_m")], series["h_m"][:n])

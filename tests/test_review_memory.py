@@ -115,18 +115,19 @@ def _pumped(tmp_path: Path, kind: str, reads: int, **kw: Any) -> list[Series]:
     return log.batches
 
 
-def test_file_alone_sends_a_minute_of_simulated_time_per_batch(tmp_path: Path) -> None:
-    """Given 150 reads of 1 s (wall time not a factor), when the file is the only sink, then
-    the first read goes out at once, then two full batches of >= FILE_BATCH_S, and the final
-    drain sends the rest; every frame is sent once, in order."""
-    batches = _pumped(tmp_path, "file", 150, max_wait_s=math.inf)
+def test_file_alone_sends_batch_s_of_simulated_time_per_batch(tmp_path: Path) -> None:
+    """Given 2 FILE_BATCH_S + 30 reads of 1 s (wall time not a factor), when the file is the
+    only sink, then the first read goes out at once, then two full batches of >= FILE_BATCH_S,
+    and the final drain sends the rest; every frame is sent once, in order."""
+    reads = int(2 * FILE_BATCH_S) + 30
+    batches = _pumped(tmp_path, "file", reads, max_wait_s=math.inf)
     spans = [b["t_s"][-1] - b["t_s"][0] for b in batches]
     assert len(batches) == 4, spans
     assert len(batches[0]["t_s"]) == RATE_HZ
     assert all(s >= FILE_BATCH_S for s in spans[1:3]), spans
     t = np.concatenate([b["t_s"] for b in batches])
     np.testing.assert_array_equal(t, np.concatenate([_series(i, RATE_HZ)["t_s"]
-                                                     for i in range(151)]))
+                                                     for i in range(reads + 1)]))
 
 
 def test_file_alone_reads_a_backlog_one_batch_at_a_time(tmp_path: Path) -> None:

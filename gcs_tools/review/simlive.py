@@ -36,11 +36,12 @@ STUCK_RECORDINGS: list[object] = []
 FINAL_FLUSH_TIMEOUT_S = 20.0
 """The longest the last flush of a flight's recording may take before it is given up."""
 
-FILE_BATCH_S = 60.0
+FILE_BATCH_S = 120.0
 """``file`` only: simulated seconds per batch (unless :data:`FILE_MAX_WAIT_S` passes first)."""
 
-FILE_MAX_WAIT_S = 5.0
-"""``file`` only: the longest (wall s) rows wait in the gcs before they go to the file."""
+FILE_MAX_WAIT_S = 15.0
+"""``file`` only: the longest (wall s) rows wait in the gcs before they go to the file (the
+file's latency for a reader in flight or after a kill -9; the records on disk have it all)."""
 
 FLUSH_TIMEOUT_S = 20.0
 """``file`` only: the longest a batch may take to reach the file before the logging gives up
@@ -177,7 +178,10 @@ class SimRerun:
         span_s = float(self._waiting[-1]["t_s"][-1] - self._waiting[0]["t_s"][0])
         # the first rows go out at once: the file shows the flight has started (its first
         # events and mode) within a second or two, as a viewer does
-        if final or self.batches == 0 or span_s >= self.batch_s \
+        # (a full read's worth of rows counts as a batch: its span may round below batch_s)
+        full = self.max_rows is not None \
+            and sum(len(w["t_s"]) for w in self._waiting) >= self.max_rows
+        if final or self.batches == 0 or span_s >= self.batch_s or full \
                 or time.monotonic() - self._waiting_since >= self.max_wait_s:
             batch, self._waiting = _concat(self._waiting), []
             self.logger.log_series(batch)
