@@ -142,7 +142,7 @@ class Controller:
             self._configure()
         self._inp[0] = (s.t_s, s.h_m, s.hdot_m_s, s.v_m_s, s.gamma_rad, s.theta_rad,
                         s.q_rad_s, getattr(s, "h_cal_m", _NAN), ref.h_m, ref.hdot_m_s,
-                        ref.hddot_m_s2, dt_s, False, getattr(s, "x_m", _NAN))
+                        ref.hddot_m_s2, dt_s, False, getattr(s, "x_m", _NAN), _NAN)
         _control_step(self._core)
         return self.result()
 

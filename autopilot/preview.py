@@ -430,6 +430,36 @@ def surface_jets_both_rec(m: Record, t_s: float, x_m: float, u_m_s: float, wc_ra
 
 
 @njit(cache=True)
+def mean_level_rec(m: Record, t_s: float) -> float:
+    """The model's mean surface level (INS frame) at ``t_s``, faded like its components (m;
+    NaN without a fit)."""
+    return _blended_at(m, t_s) if m.valid else math.nan
+
+
+@njit(cache=True)
+def residual_hs_rec(m: Record, t_s: float, u_m_s: float, wc_rad_s: float) -> float:
+    """4 sigma of the part of the model's surface that the shaping by ``wc_rad_s`` leaves out
+    (m; NaN without a fit): each component's (1 - g) a over the track at ``u_m_s``, g =
+    1 / (1 + (r / wc)^4) as in :func:`surface_jets_rec`, summed in variance ((1 - g)^2 (a^2 +
+    b^2) / 2). The significant height of the waves a path above the shaped surface does not
+    follow: 0 with ``wc_rad_s`` <= 0 (nothing shaped), the model's whole Hs as wc -> 0."""
+    if not m.valid:
+        return math.nan
+    if wc_rad_s <= 0.0:
+        return 0.0
+    w = _fade(m, t_s)[0]
+    var = 0.0
+    for p in range(m.n):
+        q = (m.omega_rad_s[p] + m.kx_rad_m[p] * u_m_s) / wc_rad_s
+        q2 = q * q
+        lo = 1.0 - 1.0 / (1.0 + q2 * q2)
+        a = w * m.a_m[p] + (1.0 - w) * m.a_old_m[p]
+        b = w * m.b_m[p] + (1.0 - w) * m.b_old_m[p]
+        var += 0.5 * lo * lo * (a * a + b * b)
+    return 4.0 * math.sqrt(var)
+
+
+@njit(cache=True)
 def surface_along(model: Records, t_s: float, x_m: float, u_m_s: float, wc_rad_s: float
                   ) -> tuple[float, float, float, bool]:
     """(eta, its rate, its acceleration, inside) of :func:`surface_jets`."""

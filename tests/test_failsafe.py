@@ -56,9 +56,9 @@ def test_a_silent_or_stuck_radar_is_flown_on_the_ins_up_to_the_failsafe_height(
     assert m["outcome"] == "completed"
     assert _onset(s) == pytest.approx(200.5, abs=0.011)
     assert (m["failsafe_events"], m["failsafe_first_s"]) == (1, _onset(s))
-    hold = s["t_s"] > 230.0  # latched: at 30 m above the mean surface, on the INS
+    hold = s["t_s"] > 230.0  # latched: at 20 m above the mean surface, on the INS
     assert np.all(s["failsafe"][hold] == 1)
-    assert abs(np.median(s["h_cal_m"][hold]) - 30.0) < 2.0
+    assert abs(np.median(s["h_cal_m"][hold]) - 20.0) < 2.0
     assert m["min_clearance_m"] > 5.0
     assert np.all(s["radar_healthy"][(s["t_s"] > 200.005) & (s["t_s"] < 230.0)] == 0.0)
 
@@ -216,7 +216,7 @@ def test_failsafe_changes_of_a_record_column() -> None:
 def test_the_parameters_are_in_the_table_off_by_default() -> None:
     p = ParamSet()
     assert p["FS_RADAR_ENABLE"] == 0.0 and p["FS_RADAR_TIMEOUT"] == 0.5
-    assert p["FS_CLIMB_HGT"] == 30.0 and p["FS_CLIMB_RATE"] == 1.0 and p["FS_RADAR_GATE"] == 2.0
+    assert p["FS_CLIMB_HGT"] == 20.0 and p["FS_CLIMB_RATE"] == 1.0 and p["FS_RADAR_GATE"] == 2.0
     assert {"radar_enable", "radar_timeout", "radar_gate", "climb_hgt", "climb_rate"} <= set(
         _core.CONFIG["fs"].names or ())
 

@@ -199,7 +199,7 @@ def _heartbeat(link: GcsLink, now: float) -> None:
 
 
 @pytest.mark.parametrize(("action", "mode", "target"), [
-    (0, "AUTO", 15.0), (1, "GUIDED", 50.0), (2, "GUIDED", 30.0)])
+    (0, "AUTO", 15.0), (1, "GUIDED", 50.0), (2, "GUIDED", 20.0)])
 def test_gcs_link_loss_continues_holds_or_climbs(action: int, mode: str, target: float
                                                 ) -> None:
     """A station heard, then silent for FS_LONG_TIMEOUT (wall time, as the link counts it):
@@ -325,4 +325,4 @@ def test_a_failsafe_parameter_set_over_the_link_acts_in_flight() -> None:
     assert d[0].radar_healthy and not d[-1].radar_healthy
     _heartbeat(link, 2.0)
     _telemetry(link, 7.5)
-    assert v.failsafe & FS_GCS and v.target_h_m == pytest.approx(30.0)
+    assert v.failsafe & FS_GCS and v.target_h_m == pytest.approx(20.0)

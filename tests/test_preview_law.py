@@ -9,7 +9,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
+from autopilot import preview
 from autopilot.laws import LAWS
 from autopilot.reference import PaperScenario
 from gcs_tools.flight import FlightSpec, fly, merged_series
@@ -28,7 +30,8 @@ def _spec(law: str, preview: PreviewParams | None, **kw: object) -> FlightSpec:
 def test_registered_with_its_rows_and_the_lift_laws_gains() -> None:
     cls = LAWS["ndoab-preview"]
     assert cls.number == 11
-    assert {p.name for p in cls.params} == {"PV_WC", "PV_LEAD", "PV_ACC_MAX", "PV_INV"}
+    assert {p.name for p in cls.params} == {"PV_WC", "PV_LEAD", "PV_ACC_MAX", "PV_INV",
+                                            "PV_CLR", "PV_CLR_WC", "PV_CLR_K"}
     # every gain of ndoab-lift's tuned set, but its height-mode parameters (issue 22): the
     # preview law was tuned flying the whole radar height (HGT_FOLLOW_K at its default 1)
     # and not in clearance mode (HGT_CLR_K at its default)
@@ -63,6 +66,62 @@ def test_with_a_preview_it_follows_the_predicted_surface() -> None:
     m = r.metrics()
     assert m["outcome"] == "completed"
     assert m["rmse_m"] < 0.8 * lift["rmse_m"] and m["rmse_m"] < m["level_flight_rmse_m"]
+
+
+def _model(omega: list[float], kx: list[float], a: list[float], b: list[float]) -> np.ndarray:
+    m = preview.new_model()
+    r = m[0]
+    r["valid"], r["n"], r["u_m_s"], r["horizon_s"] = True, len(omega), 25.0, 1e9
+    for name, v in (("omega_rad_s", omega), ("kx_rad_m", kx), ("a_m", a), ("b_m", b)):
+        r[name][:len(v)] = v
+    return m
+
+
+def test_the_residual_hs_is_what_the_shaping_leaves_of_the_surface() -> None:
+    """4 sigma of (as fitted - as shaped) along the track, sampled over 2,000 s, against
+    residual_hs_rec; 0 unshaped, the model's Hs as wc -> 0, ~0 for a wc far above the
+    encounter frequencies."""
+    m = _model([0.6, 0.9, 1.4], [0.037, 0.083, 0.2], [0.8, -0.3, 0.2], [0.5, 0.4, -0.1])
+    rec = m[0]
+    u = 25.0
+    wc = 2.0
+    t = np.arange(0.0, 2000.0, 0.05)
+    diff = np.array([(lambda j: j[0] - j[1])(preview.surface_jets_both_rec(
+        rec, ti, u * ti, u, wc)) for ti in t])
+    hs = preview.residual_hs_rec(rec, 0.0, u, wc)
+    assert 0.05 < hs and abs(4.0 * np.std(diff) - hs) < 0.02 * hs
+    whole = 4.0 * np.sqrt(0.5 * np.sum(rec["a_m"] ** 2 + rec["b_m"] ** 2))
+    assert preview.residual_hs_rec(rec, 0.0, u, 1e-4) == pytest.approx(whole, rel=1e-6)
+    assert preview.residual_hs_rec(rec, 0.0, u, 0.0) == 0.0
+    assert preview.residual_hs_rec(rec, 0.0, u, 1e3) < 1e-6
+    rec["valid"] = False
+    assert np.isnan(preview.residual_hs_rec(rec, 0.0, u, wc))
+
+
+def _clearance(law: str, preview_on: bool, **params: float) -> dict[str, object]:
+    long = PaperScenario(initial_h_m=15.0, final_h_m=1.0, duration_s=240.0)
+    r = fly(_spec(law, PreviewParams() if preview_on else None, scenario=long, seed=2,
+                  params=(("HGT_MODE", 2.0), ("H_MIN", 1.0), *params.items())))
+    s = r.series
+    hold = s["t_s"] >= long.descent_end_s
+    return {"m": r.metrics(), "on": float(np.mean(s["preview_on"][hold])),
+            "above_mean_m": float(np.mean((s["h_m"] + s["eta_m"])[hold]))}
+
+
+def test_clearance_mode_keeps_the_floor_above_the_predicted_surface_lower_down() -> None:
+    """Level 5 head sea, honest plant, h_cmd = H_MIN = 1 m: with the preview the clearance
+    mode flies above the followable surface, keeping more than H_MIN to the sea and at least
+    2 m lower above the mean than ndoab-lift's floor (H_MIN + HGT_CLR_K Hs_est); with PV_CLR
+    0 it is ndoab-lift's clearance step (no preview flown)."""
+    pv = _clearance("ndoab-preview", True)
+    lift = _clearance("ndoab-lift", False)
+    off = _clearance("ndoab-preview", True, PV_CLR=0.0)
+    for r in (pv, lift, off):
+        assert r["m"]["outcome"] == "completed", r
+    assert pv["on"] == 1.0 and off["on"] == 0.0
+    assert pv["m"]["min_clearance_m"] > 1.0
+    assert pv["above_mean_m"] < lift["above_mean_m"] - 2.0, (pv, lift)
+    assert off["above_mean_m"] > pv["above_mean_m"] + 2.0, (pv, off)
 
 
 def test_sim_with_preview_matches_inprocess(tmp_path: Path) -> None:

@@ -140,7 +140,8 @@ STEP = np.dtype([
     ("theta_rad", _F8), ("q_rad_s", _F8), ("h_cal_m", _F8),  # the sensors (SI)
     ("h_d_m", _F8), ("hdot_d_m_s", _F8), ("hddot_d_m_s2", _F8),  # the reference
     ("dt_s", _F8), ("valid", _B),  # the control period; the sample is valid
-    ("x_m", _F8)], align=True)  # the along-track position (INS; NaN: none)
+    ("x_m", _F8),  # the along-track position (INS; NaN: none)
+    ("h_cmd_m", _F8)], align=True)  # x only: h_d before the clearance floor (inp: unused)
 """A control step's inputs (module doc)."""
 
 OUT = np.dtype([*record_fields(Command), *record_fields(Debug, skip=("extra",)),
@@ -222,6 +223,7 @@ def control_step(core: np.ndarray) -> None:
     x.theta_rad, x.q_rad_s, x.h_cal_m = inp.theta_rad, inp.q_rad_s, h_cal_m
     x.dt_s, x.valid = inp.dt_s, valid
     x.x_m = inp.x_m
+    x.h_cmd_m = h_d_m
     fs = s.fs
     armed = c.fs.radar_enable != 0.0  # the radar failsafe (_failsafe.py): a sample is used
     bits = 0

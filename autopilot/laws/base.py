@@ -142,7 +142,10 @@ FAILSAFE_PARAMS: tuple[Param, ...] = (
     _P("FS_HOLD_MAX", "s", 0.0, 60.0, 2.0,
        "Radar failsafe armed: the longest the radar hold extrapolates the last sample at its "
        "rate (then holds its height); 0: no limit"),
-    _P("FS_CLIMB_HGT", "m", 2.0, 500.0, 30.0,
+    # 20 m: at level 7 a climb to 30 m held 10 m of it in none of the worst armed radar-fault
+    # flights (2.6-12.3 s beyond, the 26 N engine in the gusts), 20 m in all (<= 1.6 s);
+    # docs/fault-campaign.md
+    _P("FS_CLIMB_HGT", "m", 2.0, 500.0, 20.0,
        "Radar failsafe: the height above the estimated mean surface it climbs to on the INS; "
        "GCS failsafe climb: the height it commands"),
     # 1 m/s: at levels 6-7 a 2 m/s climb stalled 13 of 37 drifting-radar flights in the

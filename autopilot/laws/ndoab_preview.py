@@ -21,9 +21,19 @@ forward-looking sensor's prediction expects (``autopilot.preview``: the model in
   CLa), du the predicted jerk) and gamma_ff' the predicted acceleration over V, the whole
   within the angle-of-attack envelope.
 
-With no fit yet, outside the predictable zone, in height mode mean or clearance, or with no
-along-track position, it flies ``ndoab-lift``'s step (the same state). The NDO and the gains
-are ``ndoab-lift``'s (LIFT_*, ATT_*, SPD_*).
+In height mode clearance (with PV_CLR 1, the failsafe not flying) the path is the higher of
+h_cmd above the model's mean level and a floor above the surface shaped by PV_CLR_WC:
+z_ref = max(mean + h_cmd, eta_s + H_MIN + PV_CLR_K Hs_r), Hs_r the significant height of the
+predicted waves that shaping leaves out (``autopilot.preview.residual_hs_rec``). It is
+ndoab-lift's clearance mode (max(h_cmd, H_MIN + HGT_CLR_K Hs_est) above the mean surface)
+with the mean surface replaced by the part of the sea the aircraft can follow, and Hs by
+what it cannot: as PV_CLR_WC -> 0 the two are the same. On the floor the surface's rate,
+acceleration and lead are the feed-forward, as in follow mode; above the mean, none. The
+debug record's h_d is the path above the shaped surface (z_ref - eta_s).
+
+With no fit yet, outside the predictable zone, in height mode mean (or clearance with PV_CLR
+0), or with no along-track position, it flies ``ndoab-lift``'s step (the same state). The NDO
+and the gains are ``ndoab-lift``'s (LIFT_*, ATT_*, SPD_*).
 """
 
 from __future__ import annotations
@@ -53,7 +63,13 @@ from autopilot.laws._shared import (
 )
 from autopilot.laws.ndoab_lift import LIFT_PARAMS, lift_step
 from autopilot.paramdef import Param
-from autopilot.preview import inside_zone, surface_jets_both_rec, surface_jets_rec
+from autopilot.preview import (
+    inside_zone,
+    mean_level_rec,
+    residual_hs_rec,
+    surface_jets_both_rec,
+    surface_jets_rec,
+)
 from seaskim.airframe import G_M_S2
 
 _P = Param
@@ -66,6 +82,15 @@ PREVIEW_PARAMS: tuple[Param, ...] = (
        "Preview: feed-forward acceleration limit (load factor 1 +- this / g)"),
     _P("PV_INV", "", 0.0, 1.0, 1.0,
        "Preview: fraction of the pitch command filter's lag undone by the predicted jerk"),
+    _P("PV_CLR", "", 0, 1, 1,
+       "Preview: clearance mode flies max(h_cmd above the mean, H_MIN + PV_CLR_K Hs_r above "
+       "the surface shaped by PV_CLR_WC) (1), or ndoab-lift's clearance step (0)",
+       integer=True),
+    _P("PV_CLR_WC", "rad/s", 0.1, 50.0, 2.0,
+       "Preview, clearance mode: the shaping of the surface the floor is above (as PV_WC)"),
+    _P("PV_CLR_K", "", 0.0, 5.0, 1.75,
+       "Preview, clearance mode: the floor's margin in Hs_r, the significant height of the "
+       "predicted waves the PV_CLR_WC shaping leaves out (as HGT_CLR_K for Hs_est)"),
 )
 
 
@@ -76,7 +101,8 @@ def ndoab_preview_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
     pv = c.pv
     m = s.pv
     t, xm = x.t_s, x.x_m
-    ok = c.mode == 0 and m.valid and math.isfinite(xm) and math.isfinite(x.h_cal_m)
+    clr = c.mode == 2 and pv.clr != 0.0 and not s.fs.active
+    ok = (c.mode == 0 or clr) and m.valid and math.isfinite(xm) and math.isfinite(x.h_cal_m)
     ok = ok and inside_zone(m, t)
     if not ok:  # ndoab-lift's step; its u_c kept, the preview's columns NaN and off
         lift_step(c, s, att, x, out, True)
@@ -87,10 +113,19 @@ def ndoab_preview_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
         out.n_extra = 8
         return
     u_gs = m.u_m_s
+    wc = pv.clr_wc if clr else pv.wc
     # the predicted surface here as fitted (p0, recorded) and shaped (s0, its rate s1)
-    p0, s0, s1, _, _, _, _ = surface_jets_both_rec(m, t, xm, u_gs, pv.wc)
+    p0, s0, s1, _, _, _, _ = surface_jets_both_rec(m, t, xm, u_gs, wc)
     lead = pv.lead
-    _, _, a2, a3, a4, _ = surface_jets_rec(m, t + lead, xm + u_gs * lead, u_gs, pv.wc)
+    _, _, a2, a3, a4, _ = surface_jets_rec(m, t + lead, xm + u_gs * lead, u_gs, wc)
+    fwd = 1.0  # the surface's rate, acceleration and lead as feed-forward (0: level flight)
+    if clr:  # the higher of h_cmd above the mean and the floor above eta_s (module doc)
+        floor = c.h_min_m + pv.clr_k * residual_hs_rec(m, t, u_gs, wc)
+        level = mean_level_rec(m, t) + x.h_cmd_m - s0  # h_cmd above the mean, above eta_s
+        if level > floor:  # h_cmd's rates (or 0 on HGT_CLR_K's floor: _core)
+            x.h_d_m, fwd = level, 0.0
+        else:
+            x.h_d_m, x.hdot_d_m_s, x.hddot_d_m_s2 = floor, 0.0, 0.0
     fr = attitude_frame(c, att, x)
     inv_m = 1.0 / c.mass_kg
     f0 = (fr.thrust_prev_n * math.sin(x.theta_rad) - fr.drag_n * math.sin(x.gamma_rad)) * inv_m \
@@ -99,9 +134,9 @@ def ndoab_preview_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
     g = c.lift
     # the inertial channel: h_cal'' = f0 + u + d, the path h_cmd above the shaped surface
     hdot_cal = x.v_m_s * math.sin(x.gamma_rad)
-    acc_ff = clip(a2, -pv.acc_max, pv.acc_max)
+    acc_ff = fwd * clip(a2, -pv.acc_max, pv.acc_max)
     e_h = x.h_d_m + s0 - x.h_cal_m
-    e_2u = hdot_cal - (x.hdot_d_m_s + s1) - g.k1 * e_h
+    e_2u = hdot_cal - (x.hdot_d_m_s + fwd * s1) - g.k1 * e_h
     ndo = s.ndoab_preview.ndo
     if ndo.on and not math.isfinite(ndo.z):
         ndo.on = False
@@ -117,8 +152,8 @@ def ndoab_preview_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
         w = c.att.filt_w
         tau1, tau2 = 2.0 * c.att.filt_z / w, 1.0 / (w * w)
         # theta_ff = alpha_ff + gamma_ff: alpha_ff' = k_alpha (jerk), gamma_ff' = acc / V
-        lead_rad = pv.inv * (k_alpha * (tau1 * a3 + tau2 * a4)
-                             + (tau1 * a2 + tau2 * a3) / x.v_m_s)
+        lead_rad = fwd * pv.inv * (k_alpha * (tau1 * a3 + tau2 * a4)
+                                   + (tau1 * a2 + tau2 * a3) / x.v_m_s)
     theta_c = envelope_pitch(c, x, alpha_c + lead_rad + x.gamma_rad)
     thrust = speed_hold(c, att, x, fr)
     out.extra[3] = u_c
