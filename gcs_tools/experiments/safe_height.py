@@ -67,7 +67,7 @@ def flight_clearance(spec: FlightSpec) -> tuple[float, str]:
     return float(clearance), str(m["outcome"])
 
 
-def _with_height(base: FlightSpec, height_m: float, seed: int) -> FlightSpec:
+def with_height(base: FlightSpec, height_m: float, seed: int) -> FlightSpec:
     """``base`` holding ``height_m``: the scenario's final height, and in clearance mode (whose
     floor is H_MIN + HGT_CLR_K Hs_est) H_MIN too (h_cmd = H_MIN)."""
     sc = base.scenario
@@ -86,7 +86,7 @@ def trial(base: FlightSpec, height_m: float, seeds: list[int], margin_m: float,
     worst = (math.inf, -1, "completed")
     flown = 0
     for chunk in _chunks(seeds, max(1, jobs)):
-        specs = [_with_height(base, height_m, s) for s in chunk]
+        specs = [with_height(base, height_m, s) for s in chunk]
         results = (pool.map(flight_clearance, specs) if pool is not None
                    else map(flight_clearance, specs))
         for seed, (clearance, outcome) in zip(chunk, results, strict=True):
