@@ -447,14 +447,12 @@ def residual_hs_rec(m: Record, t_s: float, u_m_s: float, wc_rad_s: float) -> flo
         return math.nan
     if wc_rad_s <= 0.0:
         return 0.0
-    w = _fade(m, t_s)[0]
     var = 0.0
     for p in range(m.n):
         q = (m.omega_rad_s[p] + m.kx_rad_m[p] * u_m_s) / wc_rad_s
         q2 = q * q
         lo = 1.0 - 1.0 / (1.0 + q2 * q2)
-        a = w * m.a_m[p] + (1.0 - w) * m.a_old_m[p]
-        b = w * m.b_m[p] + (1.0 - w) * m.b_old_m[p]
+        a, b = _blended_coeffs(m, p, t_s)
         var += 0.5 * lo * lo * (a * a + b * b)
     return 4.0 * math.sqrt(var)
 
