@@ -29,6 +29,7 @@ import sys  # noqa: E402
 
 from gcs_tools.commands import build_parser  # noqa: E402
 from seaskim.outcomes import ExitCode  # noqa: E402
+from sitl_plant.honest import resolve_encounter  # noqa: E402
 
 
 def main(argv: list[str] | None = None, process_exit: bool = False) -> int:
@@ -53,6 +54,7 @@ def main(argv: list[str] | None = None, process_exit: bool = False) -> int:
 def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    resolve_encounter(args)
     if not getattr(args, "func", None):
         parser.print_help()
         return ExitCode.USAGE

@@ -25,7 +25,7 @@ from seaskim.outcomes import ExitCode
 from seaskim.procutil import ParentGone as _ParentGone
 from seaskim.procutil import add_link_guard_options, link_guard
 from sitl_plant.faults import add_fault_options, fault_settings
-from sitl_plant.honest import add_honest_options, honest_settings
+from sitl_plant.honest import add_honest_options, honest_settings, resolve_encounter
 from sitl_plant.plant import PlantConfig
 from sitl_plant.preview import add_preview_options, preview_settings
 from sitl_plant.process import STARTUP_TIMEOUT_S, RunOptions, run
@@ -53,8 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sea-state", type=int, default=7, choices=range(1, 9), metavar="N",
                    help="sea level 1-8 (default 7)")
     p.add_argument("--preset", default="paper", choices=PRESETS, help="wave preset")
-    p.add_argument("--encounter", default="fixed", choices=ENCOUNTERS,
-                   help="fixed point (paper) or head/following seas at forward speed")
+    p.add_argument("--encounter", default=None, choices=ENCOUNTERS,
+                   help="fixed point (paper) or head/following seas at forward speed "
+                        "(default: head if --heading-deg is given, else fixed)")
     p.add_argument("--hs", type=float, default=None, metavar="M",
                    help="override the significant wave height (m)")
     p.add_argument("--seed", type=int, default=0, help="sea and sensor seed")
@@ -124,6 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     apply_toml_defaults(parser, argv, "plant")
     args = parser.parse_args(argv)
+    resolve_encounter(args)
     if args.autopilot is None:
         parser.error("--autopilot HOST:PORT is required")
     try:

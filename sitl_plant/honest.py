@@ -124,6 +124,15 @@ class HonestPlant:
                                    servo_zeta=self.servo_zeta)
 
 
+def resolve_encounter(args: argparse.Namespace) -> None:
+    """A command line's encounter when ``--encounter`` was not given (``args.encounter``
+    None): ``head`` (flying through the wave field) if ``--heading-deg`` was, since a heading
+    means nothing at the fixed point; else ``fixed`` (the paper's)."""
+    if getattr(args, "encounter", "fixed") is None:
+        heading = getattr(args, "heading_deg", None)
+        args.encounter = "fixed" if heading is None else "head"
+
+
 def heading_for(encounter: str, heading_deg: float | None) -> float:
     """The angle between course and waves (deg): the given one, or the encounter's (0 for
     following seas, 180 for head seas and the fixed point)."""

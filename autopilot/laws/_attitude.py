@@ -8,7 +8,7 @@ the measured state), computes its pitch demand ``theta_c`` and its thrust (the a
 :func:`speed_hold`, or its own) and ends with :func:`attitude_finish`: the second-order
 command filter (:func:`command_filter`: theta_f and its two derivatives), the pitch law of
 Eq. 13 tracking theta_f, saturation and the debug record (theta_d = theta_f; extra:
-theta_c, theta_f, V0 - V, then the law's own values from ``out.extra[3]`` on).
+theta_c, theta_f, V_cmd - V, then the law's own values from ``out.extra[3]`` on).
 
 Each law keeps the frame's state (:data:`FRAME_STATE`) as ``s.<key>.att``.
 """
@@ -60,16 +60,27 @@ ATTITUDE_PARAMS: tuple[Param, ...] = (
     _P("SPD_KV", "1/s", 0.0, 20.0, 1.0, "Airspeed loop proportional gain kV (thrust)"),
     _P("SPD_KI", "1/s^2", 0.0, 20.0, 0.2, "Airspeed loop integral gain kI (thrust)"),
     _P("SPD_IMAX", "m", 0.0, 1000.0, 50.0, "Airspeed loop integrator clamp |int(V0 - V) dt|"),
+    _P("SPD_GUST_K", "", 0.0, 20.0, 0.0,
+       "Gust floor on the airspeed command: V_cmd = max(CRUISE_SPD, SPD_GUST_VS + this x the "
+       "measured airspeed's gust RMS), at most SPD_GUST_VMAX (0: off, V_cmd = CRUISE_SPD)"),
+    _P("SPD_GUST_VS", "m/s", 0.0, 40.0, 16.0, "Gust floor's intercept (m/s at zero gust RMS)"),
+    _P("SPD_GUST_TAU", "s", 1.0, 600.0, 30.0,
+       "Gust floor: time constant of the airspeed error's mean square"),
+    _P("SPD_GUST_VMAX", "m/s", 10.0, 40.0, 31.0,
+       "Gust floor: the highest airspeed command it gives"),
 )
 """Rows read by every attitude law (declared once, on ``ndoab-lift``; the others read them):
 ``c.att`` and ``c.spd``."""
 
 FRAME_STATE: StateDecl = (
     ("filt_rad", 0.0), ("filt_rate_rad_s", 0.0), ("filt_on", False),  # theta_f, theta_f'
-    ("spd_i_m", 0.0),  # the airspeed loop's int (V0 - V) dt
+    ("spd_i_m", 0.0),  # the airspeed loop's int (V_cmd - V) dt
+    ("gust_mean_m_s", 0.0), ("gust_ms_m2_s2", 0.0),  # the gust floor's m and s^2 of V_cmd - V
+    ("v_cmd_m_s", _NAN),  # the airspeed command of the last step (NaN before the first)
     ("thrust_prev_n", 0.0), ("thrust_prev_on", False),  # thrust applied over the last step
 )
 """One attitude law's frame state (``s.<key>.att``)."""
+_E_MAX_M_S = 50.0  # the gust floor's error is clipped to +-this (a 1e30 V cannot overflow s)
 
 
 class AttitudeLaw(Law):
@@ -134,15 +145,47 @@ def command_filter(att: Rec, command: float, w: float, zeta: float, theta: float
 
 
 @njit(cache=True)
+def airspeed_command(c: Rec, att: Rec, x: Rec) -> float:
+    """The airspeed command V_cmd (m/s) of this step: CRUISE_SPD, raised in gusts by the gust
+    floor (docs/paper-notes.md 40; PX4's FW_WIND_ARSP_SC raises the minimum airspeed with the
+    wind the same way):
+
+        m' = (e - m) / SPD_GUST_TAU,   s^2' = ((e - m)^2 - s^2) / SPD_GUST_TAU,
+        e = V_cmd(last step) - V,
+        V_cmd = min(max(CRUISE_SPD, SPD_GUST_VS + SPD_GUST_K s), max(CRUISE_SPD, SPD_GUST_VMAX))
+
+    s is the RMS of the airspeed error about its running mean m: the gusts, not a slow error
+    such as a descent's; on a plant without turbulence it stays near 0 and V_cmd is
+    CRUISE_SPD. SPD_GUST_K 0 (the default) is
+    CRUISE_SPD exactly, with no state kept. A non-finite V leaves s as it was."""
+    v0 = c.v0_m_s
+    g = c.spd
+    if not g.gust_k > 0.0:
+        return v0
+    prev = att.v_cmd_m_s if math.isfinite(att.v_cmd_m_s) else v0
+    e = clip(prev - x.v_m_s, -_E_MAX_M_S, _E_MAX_M_S)
+    if math.isfinite(e):
+        a = x.dt_s / g.gust_tau
+        a = a if a < 1.0 else 1.0
+        att.gust_mean_m_s += a * (e - att.gust_mean_m_s)
+        d = e - att.gust_mean_m_s
+        att.gust_ms_m2_s2 += a * (d * d - att.gust_ms_m2_s2)
+    floor = g.gust_vs + g.gust_k * math.sqrt(att.gust_ms_m2_s2)
+    v_cmd = clip(floor, v0, max(v0, g.gust_vmax))
+    att.v_cmd_m_s = v_cmd
+    return v_cmd
+
+
+@njit(cache=True)
 def speed_hold(c: Rec, att: Rec, x: Rec, fr: AttitudeFrame) -> float:
     """The airspeed loop (realistic-sea-skimming section 4 item 5), unsaturated thrust (N):
 
-        T = (m (kV (V0 - V) + kI int(V0 - V) + g sin(gamma)) + D) / cos(alpha)
+        T = (m (kV (V_cmd - V) + kI int(V_cmd - V) + g sin(gamma)) + D) / cos(alpha)
 
-    the integral (``att.spd_i_m``) clamped to +-SPD_IMAX and frozen while the thrust is
-    saturated in the direction of the error (anti-windup)."""
+    V_cmd from :func:`airspeed_command`; the integral (``att.spd_i_m``) clamped to +-SPD_IMAX
+    and frozen while the thrust is saturated in the direction of the error (anti-windup)."""
     m = c.mass_kg
-    err = c.v0_m_s - x.v_m_s
+    err = airspeed_command(c, att, x) - x.v_m_s
     cos_a = lever_cos(fr.cos_alpha)
     base = m * (c.spd.kv * err + G_M_S2 * math.sin(x.gamma_rad)) + fr.drag_n
     thrust = (base + m * c.spd.ki * att.spd_i_m) / cos_a
@@ -195,4 +238,4 @@ def attitude_finish(c: Rec, att: Rec, x: Rec, fr: AttitudeFrame, theta_c: float,
     out.n_extra = 3 + n_own
     out.extra[0] = theta_c
     out.extra[1] = theta_f
-    out.extra[2] = c.v0_m_s - x.v_m_s
+    out.extra[2] = (att.v_cmd_m_s if math.isfinite(att.v_cmd_m_s) else c.v0_m_s) - x.v_m_s

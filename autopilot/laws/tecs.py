@@ -4,7 +4,9 @@ and PX4's TECS: thrust for the total specific energy (rate), pitch for the energ
 Specific energies (m^2/s^2): potential SPE = g h (h: the radar height, the height the mode
 holds), kinetic SKE = V^2 / 2; rates SPE' = g hdot, SKE' = V V', with V' from the model at the
 measured state and the thrust applied over the last step (no accelerometer). Demands: h_d,
-hdot_d from the reference, V0 = CRUISE_SPD, V'_dem = sat(TECS_SPD_K (V0 - V), +-TECS_VACC).
+hdot_d from the reference, V0 = the airspeed command (CRUISE_SPD unless the gust floor
+SPD_GUST_K raises it: ``_attitude.airspeed_command``),
+V'_dem = sat(TECS_SPD_K (V0 - V), +-TECS_VACC).
 
 - Total energy STE = SPE + SKE, to thrust. AP_TECS maps the total-energy-rate demand to
   throttle linearly around a trim throttle; here the model inverts it exactly:
@@ -31,6 +33,7 @@ from numba import njit
 from autopilot.laws import register
 from autopilot.laws._attitude import (
     AttitudeLaw,
+    airspeed_command,
     attitude_finish,
     attitude_frame,
     envelope_pitch,
@@ -50,7 +53,7 @@ def tecs_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
     st, g, att = s.tecs, c.tecs, s.tecs.att
     fr = attitude_frame(c, att, x)
     gr = G_M_S2
-    mass, v0, v = c.mass_kg, c.v0_m_s, x.v_m_s
+    mass, v0, v = c.mass_kg, airspeed_command(c, att, x), x.v_m_s
     v_safe = v if v > _V_MIN else _V_MIN
     vdot = (fr.thrust_prev_n * fr.cos_alpha - fr.drag_n) / mass - gr * math.sin(x.gamma_rad)
     vdot_dem = clip(g.spd_k * (v0 - v), -g.vacc, g.vacc)

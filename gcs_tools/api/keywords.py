@@ -19,6 +19,7 @@ from typing import Any, NoReturn
 from gcs_tools.commands import campaign as campaign_cmd
 from gcs_tools.commands import fly as fly_cmd
 from gcs_tools.commands import sim as sim_cmd
+from sitl_plant.honest import resolve_encounter
 
 
 class _RaisingParser(argparse.ArgumentParser):
@@ -91,7 +92,9 @@ def parse(command: str, caller: str, kwargs: Mapping[str, Any]) -> argparse.Name
         else:
             positionals += words
     try:
-        return parser(command).parse_args([*positionals, *argv])
+        args = parser(command).parse_args([*positionals, *argv])
+        resolve_encounter(args)
+        return args
     except ValueError as e:
         message = str(e)
         for name, action in known.items():

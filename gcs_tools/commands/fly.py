@@ -16,7 +16,7 @@ from gcs_tools.flight import FlightSpec, fly
 from gcs_tools.sitl.settings import param_overrides
 from seaskim.outcomes import ExitCode, Outcome
 from sitl_plant.faults import add_fault_options
-from sitl_plant.honest import add_honest_options
+from sitl_plant.honest import add_honest_options, resolve_encounter
 from sitl_plant.preview import add_preview_options
 from sitl_plant.sensor_options import add_sensor_options, sensor_settings
 
@@ -47,6 +47,7 @@ def add_param_options(p: argparse.ArgumentParser) -> None:
 
 
 def spec_from_args(args: argparse.Namespace) -> FlightSpec:
+    resolve_encounter(args)  # idempotent: main() has resolved it already
     sensors = sensor_settings(args, args.preset)
     return FlightSpec(controller=args.controller, sea_level=args.sea_state, preset=args.preset,
                       encounter=args.encounter, seed=args.seed,

@@ -32,9 +32,10 @@ def add_sea_options(p: argparse.ArgumentParser, many: bool = False) -> None:
     p.add_argument("--preset", default="paper", choices=PRESETS,
                    help="paper: the paper's Table 3 (fp = 0.02 Hz); realistic: open-ocean "
                         "heights and peak periods (Bales 1983) (default: paper)")
-    p.add_argument("--encounter", default="fixed", choices=ENCOUNTERS,
+    p.add_argument("--encounter", default=None, choices=ENCOUNTERS,
                    help="fixed: waves at a fixed point, as the paper; head/following: the "
-                        "aircraft flies through the wave field (default: fixed)")
+                        "aircraft flies through the wave field (default: head if "
+                        "--heading-deg is given, else fixed)")
     p.add_argument("--duration", type=float, default=708.0, metavar="S",
                    help="flight duration in seconds (default: 708)")
     p.add_argument("--physics-rate", type=float, default=100.0, metavar="HZ",

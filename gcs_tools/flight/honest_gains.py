@@ -35,6 +35,16 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
 HONEST_GAINS["ndoab-preview"] = {
     "LIFT_K1": 2.050, "LIFT_K3": 5.126, "LIFT_L0": 63.33, "ATT_A2": 4.227, "ATT_A4": 9.345,
     "ATT_FILT_W": 11.19, "PV_WC": 3.315, "PV_LEAD": 0.03527, "PV_INV": 1.0}
+# The gust floor on the airspeed command (docs/paper-notes.md 40): every attitude law's speed
+# loop. SPD_GUST_K 5 with SPD_GUST_VS 16 m/s, SPD_GUST_TAU 30 s and SPD_GUST_VMAX 31 m/s (the
+# defaults) chose on seeds 1000-1011, 708 s, levels 5-7 at headings 180 / 90 / 0
+# (ndoab-lift): the level-6 and -7 flights completed 31 of 36 and 22 of 24, against 16 and 6
+# at CRUISE_SPD; K 5.5 completed 32 and 22 and moved level 5 more. Not tecs: its energy
+# balance trades height for the faster command (levels 6-7, seeds 1000-1007: 8 impacts in 16
+# at heading 180 and 90 with the floor, 4 without)
+GUST_FLOOR: dict[str, float] = {"SPD_GUST_K": 5.0}
+for _law in ("ndoab-lift", "bs-lift", "pid-lift", "ndoab-preview"):
+    HONEST_GAINS[_law] = HONEST_GAINS[_law] | GUST_FLOOR
 """Law -> parameter -> value, for the honest plant."""
 
 
