@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -61,7 +62,8 @@ def main() -> None:
                        and r["heading_deg"] == hd]
                 done = sum(r["outcome"] == "completed" for r in sel)
                 rm = statistics.median(r["rmse_m"] for r in sel)
-                lf = statistics.median(r["level_flight_rmse_m"] for r in sel)
+                lf = statistics.median(r["level_flight_rmse_m"] for r in sel  # a stalled
+                                       if math.isfinite(r["level_flight_rmse_m"] or math.nan))
                 print(f"| {lv} | {hd:g} | {law} | {done}/{len(sel)} | {rm:.3f} | {lf:.3f} | "
                       f"{rm / lf:.2f} | " + " ".join(f"{r['rmse_m']:.2f}" for r in sel) + " |")
 

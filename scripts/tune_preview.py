@@ -4,9 +4,11 @@ space (a factor of ``--span`` either side of the start), on tuning seeds disjoin
 study's (0-7).
 
     .venv/bin/python scripts/tune_preview.py [--evals 60] [--jobs 2] [--json OUT]
+        [--cells 5:180 5:0] [--start ROUND.json] [--more]
 
 Cost of a gain vector: the mean over the tuning flights (realistic preset, everything on,
-``--preview``, level 5 at headings 180 and 0, seeds 1000 and 1001, 240 s) of rmse_m /
+``--preview``, by default level 5 at headings 180 and 0 (``--cells``), seeds 1000 and 1001,
+240 s) of rmse_m /
 level_flight_rmse_m for a completed flight, 10 + 10 x the unflown fraction otherwise, plus
 0.5 x the fraction of time the elevator command sits at its limit.
 """
@@ -64,9 +66,13 @@ def main() -> None:
     ap.add_argument("--span", type=float, default=4.0)
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--more", action="store_true", help="also tune PV_LEAD and PV_INV")
+    ap.add_argument("--cells", nargs="+", default=[f"{lv}:{hd:g}" for lv, hd in CELLS],
+                    metavar="LEVEL:HEADING",
+                    help="the tuning cells (default: 5:180 5:0)")
     ap.add_argument("--start", type=Path, default=None,
                     help="a JSON of an earlier round: start from its best")
     args = ap.parse_args()
+    cells = [(int(c.split(":")[0]), float(c.split(":")[1])) for c in args.cells]
     start = dict(START) | (EXTRA if args.more else {})
     if args.start is not None:
         start |= json.loads(args.start.read_text())["best"]["gains"]
@@ -78,7 +84,7 @@ def main() -> None:
         def cost(x: np.ndarray) -> float:
             gains = {n: float(min(max(math.exp(v), BY_NAME[n].min), BY_NAME[n].max))
                      for n, v in zip(names, x, strict=True)}
-            jobs = [(gains, lv, hd, sd) for lv, hd in CELLS for sd in SEEDS]
+            jobs = [(gains, lv, hd, sd) for lv, hd in cells for sd in SEEDS]
             c = float(np.mean(list(pool.map(_one, jobs))))
             log.append({"gains": gains, "cost": c})
             print(f"{len(log):3d} cost {c:.3f} " + " ".join(f"{n}={v:.4g}"
@@ -92,7 +98,8 @@ def main() -> None:
     best = min(log, key=lambda e: e["cost"])
     print("start", c0, "best", best)
     if args.json:
-        args.json.write_text(json.dumps({"start_cost": c0, "best": best, "evals": log,
+        args.json.write_text(json.dumps({"cells": cells, "start_cost": c0, "best": best,
+                                         "evals": log,
                                          "result": float(res.fun)}, indent=1))
 
 

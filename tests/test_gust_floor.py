@@ -75,6 +75,27 @@ def test_a_steady_error_is_not_a_gust() -> None:
     assert float(v[-1]) == 25.0
 
 
+def test_a_flight_starts_at_the_cap_with_s0_and_slows_down_in_calm_air() -> None:
+    """Given K 5, VS 16 and SPD_GUST_S0 3 m/s (the honest plant's), when the airspeed follows
+    the command exactly (no gust, no lag), then the first command is the 31 m/s cap and it
+    comes down as s does, s^2 = 9 exp(-t / tau): to 25 m/s once 5 s < 1.8 m/s, at
+    t = tau ln(9 / 1.8^2) = 30.6 s for tau 30 s (within 0.2 s), never rising on the way."""
+    p = for_paper("ndoab-lift") | {"SPD_GUST_K": 5.0, "SPD_GUST_S0": 3.0}
+    ctrl = Controller(ParamSet(p))
+    v, cmds = 31.0, []
+    for i in range(6000):
+        _, dbg = ctrl.update(Sensors(i * DT_S, 15.0, 0.0, v, 0.0, 0.07, 0.0),
+                             RefPoint(15.0, 0.0, 0.0), DT_S)
+        v = v + dbg.extra[2]  # the command of this step, flown exactly by the next
+        cmds.append(v)
+    c = np.array(cmds)
+    assert c[0] == pytest.approx(31.0, abs=0.01)
+    assert np.all(np.diff(c) <= 1e-9)
+    t_back = float(np.argmax(c <= 25.0)) * DT_S
+    assert t_back == pytest.approx(30.0 * math.log(9.0 / 1.8**2), abs=0.2), t_back
+    assert c[-1] == 25.0
+
+
 def test_non_finite_and_huge_airspeeds_keep_the_command_finite() -> None:
     """Given K 5, when the airspeed reads NaN, inf or 1e30 among normal values, then every
     V_cmd at every step with a normal reading (V + (V_cmd - V) loses V_cmd at the others) is
@@ -95,6 +116,7 @@ def test_on_for_the_attitude_laws_on_the_honest_plant_only() -> None:
                       sea_level=6).param_set()["SPD_GUST_K"] == 0.0
     for law in ("ndoab-lift", "bs-lift", "pid-lift", "ndoab-preview"):
         assert HONEST_GAINS[law]["SPD_GUST_K"] == 5.0
+        assert HONEST_GAINS[law]["SPD_GUST_S0"] == 3.0
         spec = FlightSpec(controller=law, preset="realistic", sea_level=6, encounter="head")
         assert spec.param_set()["SPD_GUST_K"] == 5.0
         assert spec.with_(ideal_plant=True).param_set()["SPD_GUST_K"] == 0.0

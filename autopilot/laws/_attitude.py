@@ -68,6 +68,8 @@ ATTITUDE_PARAMS: tuple[Param, ...] = (
        "Gust floor: time constant of the airspeed error's mean square"),
     _P("SPD_GUST_VMAX", "m/s", 10.0, 40.0, 31.0,
        "Gust floor: the highest airspeed command it gives"),
+    _P("SPD_GUST_S0", "m/s", 0.0, 20.0, 0.0,
+       "Gust floor: the gust RMS assumed at the first step, before any is measured"),
 )
 """Rows read by every attitude law (declared once, on ``ndoab-lift``; the others read them):
 ``c.att`` and ``c.spd``."""
@@ -156,13 +158,18 @@ def airspeed_command(c: Rec, att: Rec, x: Rec) -> float:
 
     s is the RMS of the airspeed error about its running mean m: the gusts, not a slow error
     such as a descent's; on a plant without turbulence it stays near 0 and V_cmd is
-    CRUISE_SPD. SPD_GUST_K 0 (the default) is
+    CRUISE_SPD. s^2 starts at SPD_GUST_S0^2 (0 by default): a flight can start fast and slow
+    down as it learns the gusts are small. SPD_GUST_K 0 (the default) is
     CRUISE_SPD exactly, with no state kept. A non-finite V leaves s as it was."""
     v0 = c.v0_m_s
     g = c.spd
     if not g.gust_k > 0.0:
         return v0
-    prev = att.v_cmd_m_s if math.isfinite(att.v_cmd_m_s) else v0
+    if math.isfinite(att.v_cmd_m_s):
+        prev = att.v_cmd_m_s
+    else:  # the first step: the gusts are assumed SPD_GUST_S0 until measured
+        prev = v0
+        att.gust_ms_m2_s2 = g.gust_s0 * g.gust_s0
     e = clip(prev - x.v_m_s, -_E_MAX_M_S, _E_MAX_M_S)
     if math.isfinite(e):
         a = x.dt_s / g.gust_tau

@@ -42,7 +42,10 @@ HONEST_GAINS["ndoab-preview"] = {
 # at CRUISE_SPD; K 5.5 completed 32 and 22 and moved level 5 more. Not tecs: its energy
 # balance trades height for the faster command (levels 6-7, seeds 1000-1007: 8 impacts in 16
 # at heading 180 and 90 with the floor, 4 without)
-GUST_FLOOR: dict[str, float] = {"SPD_GUST_K": 5.0}
+# SPD_GUST_S0 3 m/s: the floor starts at the cap and comes down as the gusts are measured
+# (level 7, seeds 0-7, headings 90 and 0: 12 of 16 ndoab-preview flights completed against
+# 8 of 16 that stalled in the first 70 s, and 16 of 16 ndoab-lift flights against 14)
+GUST_FLOOR: dict[str, float] = {"SPD_GUST_K": 5.0, "SPD_GUST_S0": 3.0}
 for _law in ("ndoab-lift", "bs-lift", "pid-lift", "ndoab-preview"):
     HONEST_GAINS[_law] = HONEST_GAINS[_law] | GUST_FLOOR
 """Law -> parameter -> value, for the honest plant."""
