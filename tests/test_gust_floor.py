@@ -117,6 +117,7 @@ def test_on_for_the_attitude_laws_on_the_honest_plant_only() -> None:
     for law in ("ndoab-lift", "bs-lift", "pid-lift", "ndoab-preview"):
         assert HONEST_GAINS[law]["SPD_GUST_K"] == 5.0
         assert HONEST_GAINS[law]["SPD_GUST_S0"] == 3.0
+        assert HONEST_GAINS[law]["SPD_GUST_VS"] == 18.0
         spec = FlightSpec(controller=law, preset="realistic", sea_level=6, encounter="head")
         assert spec.param_set()["SPD_GUST_K"] == 5.0
         assert spec.with_(ideal_plant=True).param_set()["SPD_GUST_K"] == 0.0

@@ -37,7 +37,7 @@ HONEST_GAINS["ndoab-preview"] = {
     "ATT_FILT_W": 11.19, "PV_WC": 3.315, "PV_LEAD": 0.03527, "PV_INV": 1.0}
 # The gust floor on the airspeed command (docs/paper-notes.md 40): every attitude law's speed
 # loop. SPD_GUST_K 5 with SPD_GUST_VS 16 m/s, SPD_GUST_TAU 30 s and SPD_GUST_VMAX 31 m/s (the
-# defaults) chose on seeds 1000-1011, 708 s, levels 5-7 at headings 180 / 90 / 0
+# defaults) chosen on seeds 1000-1011, 708 s, levels 5-7 at headings 180 / 90 / 0
 # (ndoab-lift): the level-6 and -7 flights completed 31 of 36 and 22 of 24, against 16 and 6
 # at CRUISE_SPD; K 5.5 completed 32 and 22 and moved level 5 more. Not tecs: its energy
 # balance trades height for the faster command (levels 6-7, seeds 1000-1007: 8 impacts in 16
@@ -45,7 +45,11 @@ HONEST_GAINS["ndoab-preview"] = {
 # SPD_GUST_S0 3 m/s: the floor starts at the cap and comes down as the gusts are measured
 # (level 7, seeds 0-7, headings 90 and 0: 12 of 16 ndoab-preview flights completed against
 # 8 of 16 that stalled in the first 70 s, and 16 of 16 ndoab-lift flights against 14)
-GUST_FLOOR: dict[str, float] = {"SPD_GUST_K": 5.0, "SPD_GUST_S0": 3.0}
+# SPD_GUST_VS 18 m/s (the default's 16 + 2): V_cmd 25.3-25.4 m/s median at level 5 and
+# 29.9-30.2 at level 6 (ndoab-lift, seeds 1000-1011, headings 180 / 90 / 0: 36 of 36 level-6
+# flights completed, against 30 with VS 16; ndoab-preview at headings 180 and 0: 48 of 48 at
+# levels 5-6, against 46)
+GUST_FLOOR: dict[str, float] = {"SPD_GUST_K": 5.0, "SPD_GUST_S0": 3.0, "SPD_GUST_VS": 18.0}
 for _law in ("ndoab-lift", "bs-lift", "pid-lift", "ndoab-preview"):
     HONEST_GAINS[_law] = HONEST_GAINS[_law] | GUST_FLOOR
 """Law -> parameter -> value, for the honest plant."""
