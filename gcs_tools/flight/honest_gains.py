@@ -40,8 +40,9 @@ HONEST_GAINS["ndoab-preview"] = {
 # defaults) chosen on seeds 1000-1011, 708 s, levels 5-7 at headings 180 / 90 / 0
 # (ndoab-lift): the level-6 and -7 flights completed 31 of 36 and 22 of 24, against 16 and 6
 # at CRUISE_SPD; K 5.5 completed 32 and 22 and moved level 5 more. Not tecs: its energy
-# balance trades height for the faster command (levels 6-7, seeds 1000-1007: 8 impacts in 16
-# at heading 180 and 90 with the floor, 4 without)
+# balance trades height for the faster command (seeds 1000-1007, the floor's first setting:
+# at level 6, headings 180 and 90, 8 impacts in 16 with the floor, 4 without; at level 7,
+# heading 90, 8 and 7 of 8)
 # SPD_GUST_S0 3 m/s: the floor starts at the cap and comes down as the gusts are measured
 # (level 7, seeds 0-7, headings 90 and 0: 12 of 16 ndoab-preview flights completed against
 # 8 of 16 that stalled in the first 70 s, and 16 of 16 ndoab-lift flights against 14)
