@@ -45,7 +45,7 @@ HONEST_GAINS["ndoab-preview"] = {
 # heading 90, 8 and 7 of 8)
 # SPD_GUST_S0 3 m/s: the floor starts at the cap and comes down as the gusts are measured
 # (level 7, seeds 0-7, headings 90 and 0: 12 of 16 ndoab-preview flights completed against
-# 8 of 16 that stalled in the first 70 s, and 16 of 16 ndoab-lift flights against 14)
+# 8 without it, 6 of whose 8 stalls came in the first 70 s; ndoab-lift 16 of 16 against 14)
 # SPD_GUST_VS 18 m/s (the default's 16 + 2): V_cmd 25.3-25.4 m/s median at level 5 and
 # 29.9-30.2 at level 6 (ndoab-lift, seeds 1000-1011, headings 180 / 90 / 0: 36 of 36 level-6
 # flights completed, against 30 with VS 16; ndoab-preview at headings 180 and 0: 48 of 48 at
