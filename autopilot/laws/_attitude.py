@@ -159,12 +159,11 @@ def airspeed_command(c: Rec, att: Rec, x: Rec) -> float:
     s is the RMS of the airspeed error about its running mean m: the gusts, not a slow error
     such as a descent's; on a plant without turbulence it stays near 0 and V_cmd is
     CRUISE_SPD. s^2 starts at SPD_GUST_S0^2 (0 by default): a flight can start fast and slow
-    down as it learns the gusts are small. SPD_GUST_K 0 (the default) is
-    CRUISE_SPD exactly, with no state kept. A non-finite V leaves s as it was."""
+    down as it learns the gusts are small. SPD_GUST_K 0 (the default) is CRUISE_SPD exactly;
+    s is measured all the same (:func:`gust_rms`; the lift laws' NDO fade reads it). A
+    non-finite V leaves s as it was."""
     v0 = c.v0_m_s
     g = c.spd
-    if not g.gust_k > 0.0:
-        return v0
     if math.isfinite(att.v_cmd_m_s):
         prev = att.v_cmd_m_s
     else:  # the first step: the gusts are assumed SPD_GUST_S0 until measured
@@ -177,10 +176,20 @@ def airspeed_command(c: Rec, att: Rec, x: Rec) -> float:
         att.gust_mean_m_s += a * (e - att.gust_mean_m_s)
         d = e - att.gust_mean_m_s
         att.gust_ms_m2_s2 += a * (d * d - att.gust_ms_m2_s2)
-    floor = g.gust_vs + g.gust_k * math.sqrt(att.gust_ms_m2_s2)
-    v_cmd = clip(floor, v0, max(v0, g.gust_vmax))
+    if g.gust_k > 0.0:
+        v_cmd = clip(g.gust_vs + g.gust_k * gust_rms(att), v0, max(v0, g.gust_vmax))
+    else:
+        v_cmd = v0
     att.v_cmd_m_s = v_cmd
     return v_cmd
+
+
+@njit(cache=True)
+def gust_rms(att: Rec) -> float:
+    """The airspeed gusts' RMS s (m/s) the airspeed loop has measured so far
+    (:func:`airspeed_command`; 0 before its first step)."""
+    ms = att.gust_ms_m2_s2
+    return math.sqrt(ms) if ms > 0.0 else 0.0
 
 
 @njit(cache=True)

@@ -31,6 +31,7 @@ from autopilot.laws._attitude import (
     alpha_for_lift,
     attitude_finish,
     attitude_frame,
+    gust_rms,
     speed_hold,
 )
 from autopilot.laws._shared import Rec, backstepping_u, ndo_advance, ndo_estimate, ndo_gain
@@ -45,8 +46,37 @@ LIFT_PARAMS: tuple[Param, ...] = (
     _P("LIFT_KH", "1/m", 0.0, 10, 0.0, "Lift-channel NDO quasi-adaptive Kh on |e_h| (Eq. 20)"),
     _P("LIFT_KHD", "s/m", 0.0, 10, 0.0,
        "Lift-channel NDO quasi-adaptive Khd on |hdot| (Eq. 20)"),
+    _P("LIFT_GUST_LO", "m/s", 0.0, 20.0, 0.0,
+       "NDO gust fade: up to this measured airspeed-gust RMS the whole NDO estimate is fed "
+       "forward"),
+    _P("LIFT_GUST_HI", "m/s", 0.0, 20.0, 0.0,
+       "NDO gust fade: at and above this gust RMS no NDO estimate is fed forward, linear "
+       "between (0: no fade)"),
 )
 """The lift laws' own rows (read by both; declared once, on ``ndoab-lift``): ``c.lift``."""
+
+
+@njit(cache=True)
+def gust_fade(c: Rec, att: Rec) -> float:
+    """The fraction of the NDO's estimate fed forward in turbulence (docs/paper-notes.md 41), from the airspeed gusts'
+    RMS s the speed loop measures (:func:`gust_rms`):
+
+        1 for s <= LIFT_GUST_LO,  (LIFT_GUST_HI - s) / (LIFT_GUST_HI - LIFT_GUST_LO) between,
+        0 for s >= LIFT_GUST_HI;  1 always with LIFT_GUST_HI 0 (the default).
+
+    The observer runs on at its own gain; the law feeds forward this fraction of d_hat. Gust
+    lift is a disturbance the NDO sees but the pitch loop cannot cancel in time: fed forward
+    ~0.3 s late, its estimate adds height error where it should remove it."""
+    hi = c.lift.gust_hi
+    if not hi > 0.0:
+        return 1.0
+    lo = c.lift.gust_lo
+    s = gust_rms(att)
+    if s <= lo:
+        return 1.0
+    if s >= hi or not hi > lo:
+        return 0.0
+    return (hi - s) / (hi - lo)
 
 
 @njit(cache=True)
@@ -71,6 +101,7 @@ def lift_step(c: Rec, s: Rec, att: Rec, x: Rec, out: Rec, with_ndo: bool) -> Non
         d_hat = ndo_estimate(ndo, gain, x.hdot_m_s)
         # Eq. 15, one Euler step with the lift acceleration applied over this step
         ndo_advance(ndo, gain, x.hdot_m_s, f0, 1.0, u_applied, x.dt_s)
+        d_hat *= gust_fade(c, att)  # the observer runs on; what is fed forward fades
     u_c = backstepping_u(f0, 1.0, e_h, e_2u, x.hddot_d_m_s2, d_hat, g.k1, g.k3)
     alpha_c = alpha_for_lift(c, u_c, x.v_m_s, x.gamma_rad)
     thrust = speed_hold(c, att, x, fr)

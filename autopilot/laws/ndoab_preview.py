@@ -61,7 +61,7 @@ from autopilot.laws._shared import (
     ndo_estimate,
     ndo_gain,
 )
-from autopilot.laws.ndoab_lift import LIFT_PARAMS, lift_step
+from autopilot.laws.ndoab_lift import LIFT_PARAMS, gust_fade, lift_step
 from autopilot.paramdef import Param
 from autopilot.preview import (
     inside_zone,
@@ -143,6 +143,7 @@ def ndoab_preview_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
     gain = ndo_gain(g.l0, g.kh, g.khd, e_h, hdot_cal)
     d_hat = ndo_estimate(ndo, gain, hdot_cal)
     ndo_advance(ndo, gain, hdot_cal, f0, 1.0, u_applied, x.dt_s)
+    d_hat *= gust_fade(c, att)  # LIFT_GUST_LO/HI, as ndoab-lift's
     u_c = backstepping_u(f0, 1.0, e_h, e_2u, x.hddot_d_m_s2 + acc_ff, d_hat, g.k1, g.k3)
     alpha_c = alpha_for_lift(c, u_c, x.v_m_s, x.gamma_rad)
     qs_cos = 0.5 * c.rho_kg_m3 * c.area_m2 * x.v_m_s * x.v_m_s * math.cos(x.gamma_rad)

@@ -20,8 +20,21 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # above H_MIN (docs/paper-notes.md 35); tecs, which cannot hold the floor, keeps 1.25
     # ATT_AMAX stays the envelope's 12 deg (the tuner's 12.99 flew its 300 s flights, but
     # gusts then carry alpha past the stall limit more often on the study's long ones)
+    # ATT_FILT_W 6 and ATT_AMAX 11 (the tuner's 4.315 and 12) and the NDO gust fade
+    # LIFT_GUST_LO/HI 1.8/2.4 m/s: a hand sweep with the gust floor on, seeds 1000-1011,
+    # 708 s (docs/paper-notes.md 41). At level 7 (headings 135 / 90 / 0) with the fade's
+    # limit (no NDO feed-forward): ATT_FILT_W 6 and ATT_AMAX 11 completed 34 of 36 flights
+    # at 0.83 / 0.80 / 0.96 x the baseline, against 32 (FILT_W 5 or 6 with AMAX 12), 33
+    # (6 / 9, with an impact) and 31 (8 / 9 and 10 / 8, with impacts); the old set 33 at
+    # 1.07 / 1.04 / 1.21 x. At levels 4-6 (headings 180 / 90 / 0, the NDO on) FILT_W 6 /
+    # AMAX 11 was the lower median in all 9 cells (level 6: 0.80-0.93 x against
+    # 0.88-1.05 x). Fade ramps 1.4-2.0 / 1.6-2.2 / 1.8-2.4 / 2.0-2.6 m/s at levels 5-7,
+    # headings 180 / 135 / 90 / 0: 1.8-2.4 the lowest median in 6 of the 11 cells and within
+    # 0.01 x of the lowest in the rest (level 5 0.72-0.83 x as without the fade; level 6
+    # 0.75-0.88 x against 0.80-0.93 x)
     "ndoab-lift": {"LIFT_K1": 0.5723, "LIFT_K3": 6.249, "ATT_A2": 3.239, "ATT_A4": 16.1,
-                   "ATT_FILT_W": 4.315, "HGT_FOLLOW_K": 0.3686, "HGT_CLR_K": 1.75},
+                   "ATT_FILT_W": 6.0, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.3686,
+                   "HGT_CLR_K": 1.75, "LIFT_GUST_LO": 1.8, "LIFT_GUST_HI": 2.4},
     "bs-lift": {"LIFT_K1": 0.6145, "LIFT_K3": 10.73, "ATT_A2": 11.78, "ATT_A4": 3.022,
                 "ATT_FILT_W": 3.918, "HGT_FOLLOW_K": 0.1675, "HGT_CLR_K": 1.75},
     "pid-lift": {"PIDL_KP": 0.03032, "PIDL_KI": 0.001275, "PIDL_KD": 0.03112, "ATT_A2": 2.788,
