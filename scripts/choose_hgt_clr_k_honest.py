@@ -4,14 +4,14 @@ h_cmd = H_MIN (5 m) for k in 1.25 / 1.5 / 1.75 / 2, the lift laws, levels 4-6, h
 the completed flights, the lowest min clearance and the flights below H_MIN at each level;
 writes every flight to OUT.json (docs/results/hgt-clr-k/honest-plant.json).
 
-    .venv/bin/python scripts/choose_hgt_clr_k_honest.py OUT.json
+    .venv/bin/python scripts/choose_hgt_clr_k_honest.py OUT.json [--laws LAW ...] [--ks K ...]
 """
 
 from __future__ import annotations
 
+import argparse
 import itertools
 import json
-import sys
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -41,13 +41,18 @@ def one(job: tuple[str, float, int, float, int]) -> tuple[Any, ...]:
 
 
 def main() -> None:
-    out = sys.argv[1] if len(sys.argv) > 1 else "clrk.json"
-    jobs = list(itertools.product(LAWS, KS, LEVELS, HEADINGS, SEEDS))
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("out", nargs="?", default="clrk.json", help="every flight, as JSON")
+    ap.add_argument("--laws", nargs="+", default=list(LAWS), help="default: %(default)s")
+    ap.add_argument("--ks", nargs="+", type=float, default=list(KS),
+                    help="HGT_CLR_K values (default: %(default)s)")
+    a = ap.parse_args()
+    jobs = list(itertools.product(a.laws, a.ks, LEVELS, HEADINGS, SEEDS))
     with ProcessPoolExecutor(2) as pool:
         res = list(pool.map(one, jobs, chunksize=4))
-    with open(out, "w") as f:
+    with open(a.out, "w") as f:
         json.dump(res, f)
-    for law, k in itertools.product(LAWS, KS):
+    for law, k in itertools.product(a.laws, a.ks):
         row = []
         for lv in LEVELS:
             flown = [x for x in res if x[0] == law and x[1] == k and x[2] == lv]
