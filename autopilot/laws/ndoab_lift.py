@@ -66,7 +66,8 @@ def gust_fade(c: Rec, att: Rec) -> float:
 
     The observer runs on at its own gain; the law feeds forward this fraction of d_hat. Gust
     lift is a disturbance the NDO sees but the pitch loop cannot cancel in time: fed forward
-    ~0.3 s late, its estimate adds height error where it should remove it."""
+    through the command filter and the pitch loop, as late as the gust's correlation time,
+    its estimate adds height error where it should remove it."""
     hi = c.lift.gust_hi
     if not hi > 0.0:
         return 1.0
