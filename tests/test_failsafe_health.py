@@ -82,17 +82,17 @@ def test_spikes_are_rejected_one_by_one_and_start_no_failsafe() -> None:
 
 def test_an_ins_jump_in_mean_mode_is_flown_on_the_radar() -> None:
     """HGT_MODE mean flies the INS above the mean surface: unarmed, a 5 m INS jump takes the
-    aircraft 5 m lower; armed, the INS failsafe begins within FS_RADAR_TIMEOUT and the height
-    loop flies the radar: the clearance stays well above the unarmed flight's (the loop now
-    follows the whole radar height, which the honest gains, tuned to follow 0.37 of it, do
-    with larger errors than mean mode: 9.3 m against the clean 12.6 m and the unarmed 6.6 m
-    at seed 0)."""
+    aircraft down until the mean-surface estimate catches up (at seed 0 its lowest clearance
+    is 9.9 m against the clean flight's 12.7 m with ndoab-lift's honest gains of
+    paper-notes 41; 6.6 m with the gains before); armed, the INS failsafe begins within
+    FS_RADAR_TIMEOUT and the height loop flies the radar: the clearance stays well above the
+    unarmed flight's (12.35 m at seed 0)."""
     mean = REALISTIC.with_(params=(("HGT_MODE", 1.0),))
     spec = mean.with_(faults=parse_faults(["ins-jump:200:0"]))
     off = fly(spec).metrics()
     on = fly(spec.with_(params=(("HGT_MODE", 1.0), *ARMED))).metrics()
     clean = fly(mean).metrics()
-    assert off["min_clearance_m"] < clean["min_clearance_m"] - 3.0
+    assert off["min_clearance_m"] < clean["min_clearance_m"] - 2.0
     assert on["failsafe_kinds"].startswith("ins:") and on["failsafe_first_s"] < 200.6
     assert on["min_clearance_m"] > off["min_clearance_m"] + 2.0
 
