@@ -58,8 +58,8 @@ LIFT_PARAMS: tuple[Param, ...] = (
 
 @njit(cache=True)
 def gust_fade(c: Rec, att: Rec) -> float:
-    """The fraction of the NDO's estimate fed forward in turbulence (docs/paper-notes.md 41), from the airspeed gusts'
-    RMS s the speed loop measures (:func:`gust_rms`):
+    """The fraction of the NDO's estimate fed forward in turbulence (docs/paper-notes.md
+    41), from the airspeed gusts' RMS s the speed loop measures (:func:`gust_rms`):
 
         1 for s <= LIFT_GUST_LO,  (LIFT_GUST_HI - s) / (LIFT_GUST_HI - LIFT_GUST_LO) between,
         0 for s >= LIFT_GUST_HI;  1 always with LIFT_GUST_HI 0 (the default).
