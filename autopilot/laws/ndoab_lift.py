@@ -62,7 +62,8 @@ def gust_fade(c: Rec, att: Rec) -> float:
     41), from the airspeed gusts' RMS s the speed loop measures (:func:`gust_rms`):
 
         1 for s <= LIFT_GUST_LO,  (LIFT_GUST_HI - s) / (LIFT_GUST_HI - LIFT_GUST_LO) between,
-        0 for s >= LIFT_GUST_HI;  1 always with LIFT_GUST_HI 0 (the default).
+        0 for s >= LIFT_GUST_HI;  1 always with LIFT_GUST_HI 0 (the default);
+        LIFT_GUST_LO >= LIFT_GUST_HI > 0 is a step from 1 to 0 at LIFT_GUST_LO.
 
     The observer runs on at its own gain; the law feeds forward this fraction of d_hat. Gust
     lift is a disturbance the NDO sees but the pitch loop cannot cancel in time: fed forward
