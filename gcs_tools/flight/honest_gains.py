@@ -35,8 +35,15 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     "ndoab-lift": {"LIFT_K1": 0.5723, "LIFT_K3": 6.249, "ATT_A2": 3.239, "ATT_A4": 16.1,
                    "ATT_FILT_W": 6.0, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.3686,
                    "HGT_CLR_K": 1.75, "LIFT_GUST_LO": 1.8, "LIFT_GUST_HI": 2.4},
+    # bs-lift: ATT_FILT_W 6 and ATT_AMAX 11 as ndoab-lift's (the tuner's 3.918 and 12), tried
+    # after ndoab-lift's sweep on the same seeds 1000-1011, 708 s, levels 5-7, headings
+    # 180 / 90 / 0: the lower median in 8 of 8 cells (level 6 0.89-0.94 x against
+    # 0.95-1.00 x, level 7 0.92 / 0.98 x against 1.00 / 1.05 x), the same 94 of 96
+    # completed. pid-lift, tried the same way, was lower in 8 of 8 cells but completed one
+    # flight fewer (a level-7 stall), so it keeps its set
     "bs-lift": {"LIFT_K1": 0.6145, "LIFT_K3": 10.73, "ATT_A2": 11.78, "ATT_A4": 3.022,
-                "ATT_FILT_W": 3.918, "HGT_FOLLOW_K": 0.1675, "HGT_CLR_K": 1.75},
+                "ATT_FILT_W": 6.0, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.1675,
+                "HGT_CLR_K": 1.75},
     "pid-lift": {"PIDL_KP": 0.03032, "PIDL_KI": 0.001275, "PIDL_KD": 0.03112, "ATT_A2": 2.788,
                  "ATT_A4": 6.607, "ATT_FILT_W": 3.579, "HGT_FOLLOW_K": 0.7675,
                  "HGT_CLR_K": 2.0},
