@@ -1,5 +1,6 @@
 """Issue 23 item 4: how ``ndoab-preview``'s score depends on the forward-looking sensor (its
-range, noise and rate), beside ``tecs`` and ``ndoab-lift`` in the same cells.
+range, noise, rate, dropouts and shadowing), beside ``tecs`` and ``ndoab-lift`` in the same
+cells.
 
     .venv/bin/python scripts/preview_sensitivity.py [--seeds 8] [--level 5]
         [--headings 180 0] [--jobs 2] [--json docs/results/preview-sensitivity.json]
@@ -34,6 +35,9 @@ CASES: dict[str, tuple[str, PreviewParams]] = {
     "noise 0.3 m": ("ndoab-preview", replace(BASE, noise_std_m=0.3)),
     "rate 2 Hz": ("ndoab-preview", replace(BASE, rate_hz=2.0)),
     "rate 10 Hz": ("ndoab-preview", replace(BASE, rate_hz=10.0)),
+    "dropout 0 %": ("ndoab-preview", replace(BASE, dropout_prob=0.0)),
+    "dropout 30 %": ("ndoab-preview", replace(BASE, dropout_prob=0.3)),
+    "no shadowing": ("ndoab-preview", replace(BASE, shadowing=False)),
     "ndoab-lift (no preview)": ("ndoab-lift", BASE),
     "tecs (no preview)": ("tecs", BASE),
 }
