@@ -24,3 +24,23 @@ def test_tuned_gains_only_on_the_honest_plant() -> None:
     # a law without tuned gains keeps its defaults on the honest plant
     assert FlightSpec(controller="ndoab", preset="realistic", sea_level=5).param_set()[
         "THR_MAX"] == 26.0
+
+
+def test_tecs_height_priority_beats_the_energy_balance_in_gusts() -> None:
+    """tecs's honest set flies the pitch loop for height alone (TECS_SPDWGHT 0): with the
+    tuner's weight 1 every airspeed gust is traded into height (honest_gains.py). Level 5,
+    head seas, two seeds off the tuning ones, 200 s: the RMSE at least a third lower."""
+    from autopilot.reference import PaperScenario
+    from gcs_tools.flight import fly
+
+    def rmse(seed: int, *params: tuple[str, float]) -> float:
+        spec = FlightSpec(controller="tecs", preset="realistic", sea_level=5,
+                          encounter="head", seed=seed, params=params,
+                          scenario=PaperScenario(duration_s=200.0))
+        m = fly(spec).metrics()
+        assert m["outcome"] == "completed"
+        return float(m["rmse_m"])
+
+    assert HONEST_GAINS["tecs"]["TECS_SPDWGHT"] == 0.0
+    for seed in (3, 11):
+        assert rmse(seed) < 0.67 * rmse(seed, ("TECS_SPDWGHT", 1.0))

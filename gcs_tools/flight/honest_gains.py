@@ -17,7 +17,7 @@ from sitl_plant.honest import HonestPlant, controller_params
 HONEST_GAINS: dict[str, dict[str, float]] = {
     # HGT_CLR_K: the smallest of 1.25 / 1.5 / 1.75 / 2 whose clearance-mode flights (h_cmd =
     # H_MIN 5 m, levels 4-6, headings 180 / 90 / 0, seeds 1000-1007, 300 s) all kept 0.5 m
-    # above H_MIN (docs/paper-notes.md 35); tecs, which cannot hold the floor, keeps 1.25
+    # above H_MIN (docs/paper-notes.md 35; tecs's below)
     # ATT_AMAX stays the envelope's 12 deg (the tuner's 12.99 flew its 300 s flights, but
     # gusts then carry alpha past the stall limit more often on the study's long ones)
     # ATT_FILT_W 6 and ATT_AMAX 11 (the tuner's 4.315 and 12) and the NDO gust fade
@@ -47,8 +47,24 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     "pid-lift": {"PIDL_KP": 0.03032, "PIDL_KI": 0.001275, "PIDL_KD": 0.03112, "ATT_A2": 2.788,
                  "ATT_A4": 6.607, "ATT_FILT_W": 3.579, "HGT_FOLLOW_K": 0.7675,
                  "HGT_CLR_K": 2.0},
+    # tecs: TECS_SPDWGHT 0 (height priority: pitch holds the height, thrust the total energy;
+    # AP_TECS's own setting without an airspeed sensor, and TECS_LAND_SPDWGT's for the
+    # approach) and the envelope protection (FS_ENVL_ENABLE, FS_ASPD_MIN 20 m/s) over the
+    # tuner's set: seeds 1000-1007, 300 s, headings 180 / 90 / 0, follow mode. The tuner's
+    # weight 1 trades height for every airspeed gust (SKE = V^2 / 2 moves ~V sigma_u):
+    # level 4-7 RMSE 1.06-1.24 / 1.75-1.91 / 3.19-4.29 / 4.96-5.73 m; with both,
+    # 0.34-0.57 / 0.57-0.91 / 1.24-1.48 / 2.31-3.01 m, completing 24 / 24 / 22 / 12 of
+    # 24 / 24 / 24 / 16 (the tuner's set 24 / 24 / 22 / 14, its failures all impacts; weight
+    # 0 alone 24 / 24 / 20 / 11, its failures all stalls). In clearance mode (h_cmd = H_MIN)
+    # weight 1 came below H_MIN in every cell; AP_TECS's underspeed protection (pitch for
+    # speed only below 0.9 TASmin at full thrust) was tried with TASmin 21-23 m/s: at 15 m it
+    # trades the height into the sea (level 6: 11-17 of 24 completed, the rest impacts).
+    # HGT_CLR_K 2: with this set the smallest of 1.25 / 1.5 / 2 / 2.5 / 3 by the rule above
+    # (level 6 lowest 5.60 m; 1.5: 3.38 m; docs/results/hgt-clr-k/honest-plant-tecs.json)
     "tecs": {"TECS_TCONST": 0.2738, "TECS_PTCH_DAMP": 2.276, "TECS_THR_DAMP": 0.6414,
-             "ATT_A2": 8.064, "ATT_A4": 2.572, "ATT_FILT_W": 4.5, "HGT_FOLLOW_K": 0.9486},
+             "ATT_A2": 8.064, "ATT_A4": 2.572, "ATT_FILT_W": 4.5, "HGT_FOLLOW_K": 0.9486,
+             "TECS_SPDWGHT": 0.0, "FS_ENVL_ENABLE": 1.0, "FS_ASPD_MIN": 20.0,
+             "HGT_CLR_K": 2.0},
 }
 # ndoab-preview (issue 23): scripts/tune_preview.py, three rounds (docs/results/tuning/
 # ndoab-preview-round*.json; docs/preview.md): level 5, headings 180 and 0, seeds 1000-1001
