@@ -44,3 +44,23 @@ def test_tecs_height_priority_beats_the_energy_balance_in_gusts() -> None:
     assert HONEST_GAINS["tecs"]["TECS_SPDWGHT"] == 0.0
     for seed in (3, 11):
         assert rmse(seed) < 0.67 * rmse(seed, ("TECS_SPDWGHT", 1.0))
+
+
+def test_preview_law_rides_out_a_tail_gust_with_the_envelope_protection() -> None:
+    """ndoab-preview's honest set arms the envelope protection (honest_gains.py): at level 5
+    in following seas, seed 4's tail gust at ~617 s takes the airspeed below the envelope's
+    18 m/s for longer than a stall's 0.5 s without it, and not with it."""
+    from autopilot.reference import PaperScenario
+    from gcs_tools.flight import fly
+    from sitl_plant.preview import PreviewParams
+
+    def outcome(*params: tuple[str, float]) -> str:
+        spec = FlightSpec(controller="ndoab-preview", preset="realistic", sea_level=5,
+                          encounter="head", seed=4, honest=(("heading_deg", 0.0),),
+                          params=params, scenario=PaperScenario(duration_s=640.0),
+                          preview=PreviewParams())
+        return str(fly(spec).metrics()["outcome"])
+
+    assert HONEST_GAINS["ndoab-preview"]["FS_ENVL_ENABLE"] == 1.0
+    assert outcome() == "completed"
+    assert outcome(("FS_ENVL_ENABLE", 0.0)) == "envelope"

@@ -6,8 +6,8 @@ evolution, seeds 1000-1001, docs/results/tuning/LAW.json; docs/paper-notes.md, "
 the honest plant"). A flight whose plant is not ideal (``HonestPlant.ideal`` false: the
 realistic preset's default) flies them over the law's defaults; ``--param`` overrides them
 in turn; the ideal plant (the paper preset, ``--ideal-plant``) keeps the defaults, so every
-flight of before is unchanged. The paper's thrust-channel laws have no entry: with the
-26 N engine no gain set flies them (docs/paper-notes.md 32).
+flight of before is unchanged. The paper's thrust-channel laws keep their gains (with the
+26 N engine no gain set flies them: docs/paper-notes.md 32) and get only a clearance margin.
 """
 
 from __future__ import annotations
@@ -70,7 +70,24 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
 # ndoab-preview-round*.json; docs/preview.md): level 5, headings 180 and 0, seeds 1000-1001
 HONEST_GAINS["ndoab-preview"] = {
     "LIFT_K1": 2.050, "LIFT_K3": 5.126, "LIFT_L0": 63.33, "ATT_A2": 4.227, "ATT_A4": 9.345,
-    "ATT_FILT_W": 11.19, "PV_WC": 3.315, "PV_LEAD": 0.03527, "PV_INV": 1.0}
+    "ATT_FILT_W": 11.19, "PV_WC": 3.315, "PV_LEAD": 0.03527, "PV_INV": 1.0,
+    # the envelope protection at tecs's FS_ASPD_MIN 20 m/s (full thrust, the nose no higher
+    # than gamma + FS_AOA_MAX - 2 deg once V < 20 m/s or alpha > 12 deg for 0.25 s): seeds
+    # 1000-1011, 708 s, headings 180 / 90 / 0, against none: levels 5 / 6 / 7 completed
+    # 36 / 36 / 19 of 36 / 36 / 24 against 36 / 35 / 20 (FS_ASPD_MIN 19 and 21 the same);
+    # median RMSE +0.008 m at level 5 head seas, +0.029 m at level 6. It rides out the
+    # level-5 gust of seed 4 at 617 s (docs/preview.md); the level-7 tail gusts of 14-17 m/s
+    # in 3 s, with the engine at its limit, it does not
+    "FS_ENVL_ENABLE": 1.0, "FS_ASPD_MIN": 20.0}
+# The paper's thrust-channel laws keep their paper gains (no set flies them on the 26 N engine:
+# docs/paper-notes.md 32) but get the clearance margin their error needs: HGT_CLR_K 5, the
+# parameter's top, chosen by the rule above over 1.25 / 2 / 3 / 4 / 5 (docs/results/
+# hgt-clr-k/honest-plant-thrust-laws.json). It holds ndoab and ndi (lowest 6.26 and 5.50 m
+# at level 4); bs, eso and ldo come to 5.22-5.38 m, inside the rule's 0.5 m, and smc and pid
+# below H_MIN (3.48 and 1.12 m) even at 5. Most of their flights stall before (level 5:
+# 12-13 of 24 complete at k 5; pid 6)
+for _law in ("ndoab", "bs", "pid", "smc", "ndi", "eso", "ldo"):
+    HONEST_GAINS[_law] = {"HGT_CLR_K": 5.0}
 # The gust floor on the airspeed command (docs/paper-notes.md 40): every attitude law's speed
 # loop. SPD_GUST_K 5 with SPD_GUST_VS 16 m/s, SPD_GUST_TAU 30 s and SPD_GUST_VMAX 31 m/s (the
 # defaults) chosen on seeds 1000-1011, 708 s, levels 5-7 at headings 180 / 90 / 0
