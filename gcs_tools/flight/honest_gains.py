@@ -58,7 +58,7 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # 0 alone 24 / 24 / 20 / 11, its failures all stalls). In clearance mode (h_cmd = H_MIN)
     # weight 1 came below H_MIN in every cell; AP_TECS's underspeed protection (pitch for
     # speed only below 0.9 TASmin at full thrust) was tried with TASmin 21-23 m/s: at 15 m it
-    # trades the height into the sea (level 6: 11-17 of 24 completed, the rest impacts).
+    # trades the height into the sea (level 6: 10-19 of 24 completed, the rest impacts).
     # HGT_CLR_K 2: with this set the smallest of 1.25 / 1.5 / 2 / 2.5 / 3 by the rule above
     # (level 6 lowest 5.60 m; 1.5: 3.38 m; docs/results/hgt-clr-k/honest-plant-tecs.json)
     "tecs": {"TECS_TCONST": 0.2738, "TECS_PTCH_DAMP": 2.276, "TECS_THR_DAMP": 0.6414,
