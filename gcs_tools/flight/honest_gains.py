@@ -63,22 +63,25 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # (level 6 lowest 5.60 m; 1.5: 3.38 m; docs/results/hgt-clr-k/honest-plant-tecs.json)
     "tecs": {"TECS_TCONST": 0.2738, "TECS_PTCH_DAMP": 2.276, "TECS_THR_DAMP": 0.6414,
              "ATT_A2": 8.064, "ATT_A4": 2.572, "ATT_FILT_W": 4.5, "HGT_FOLLOW_K": 0.9486,
-             "TECS_SPDWGHT": 0.0, "FS_ENVL_ENABLE": 1.0, "FS_ASPD_MIN": 20.0,
-             "HGT_CLR_K": 2.0},
+             "TECS_SPDWGHT": 0.0, "HGT_CLR_K": 2.0},
 }
 # ndoab-preview (issue 23): scripts/tune_preview.py, three rounds (docs/results/tuning/
 # ndoab-preview-round*.json; docs/preview.md): level 5, headings 180 and 0, seeds 1000-1001
 HONEST_GAINS["ndoab-preview"] = {
     "LIFT_K1": 2.050, "LIFT_K3": 5.126, "LIFT_L0": 63.33, "ATT_A2": 4.227, "ATT_A4": 9.345,
     "ATT_FILT_W": 11.19, "PV_WC": 3.315, "PV_LEAD": 0.03527, "PV_INV": 1.0,
-    # the envelope protection at tecs's FS_ASPD_MIN 20 m/s (full thrust, the nose no higher
-    # than gamma + FS_AOA_MAX - 2 deg once V < 20 m/s or alpha > 12 deg for 0.25 s): seeds
-    # 1000-1011, 708 s, headings 180 / 90 / 0, against none: levels 5 / 6 / 7 completed
-    # 36 / 36 / 19 of 36 / 36 / 24 against 36 / 35 / 20 (FS_ASPD_MIN 19 and 21 the same);
-    # median RMSE +0.008 m at level 5 head seas, +0.029 m at level 6. It rides out the
-    # level-5 gust of seed 4 at 617 s (docs/preview.md); the level-7 tail gusts of 14-17 m/s
-    # in 3 s, with the engine at its limit, it does not
-    "FS_ENVL_ENABLE": 1.0, "FS_ASPD_MIN": 20.0}
+}
+# The envelope protection (full thrust, the nose no higher than gamma + FS_AOA_MAX - 2 deg
+# once V < FS_ASPD_MIN or alpha > 12 deg for 0.25 s; docs/paper-notes.md 42) for tecs (its
+# comment above; FS_ASPD_MIN 19 / 20 / 21 completed 7 / 8 / 8 of 8 at level 6 heading 90) and
+# ndoab-preview: seeds 1000-1011, 708 s, headings 180 / 90 / 0, against none: levels
+# 5 / 6 / 7 completed 36 / 36 / 19 of 36 / 36 / 24 against 36 / 35 / 20 (FS_ASPD_MIN 19 and
+# 21 the same); median RMSE +0.008 m at level 5 head seas, +0.029 m at level 6. It rides out
+# the level-5 gust of seed 4 at 617 s (docs/preview.md); the level-7 tail gusts of 14-17 m/s
+# in 3 s, with the engine at its limit, it does not
+ENVELOPE_PROTECTION: dict[str, float] = {"FS_ENVL_ENABLE": 1.0, "FS_ASPD_MIN": 20.0}
+for _law in ("tecs", "ndoab-preview"):
+    HONEST_GAINS[_law] = HONEST_GAINS[_law] | ENVELOPE_PROTECTION
 # The paper's thrust-channel laws keep their paper gains (no set flies them on the 26 N engine:
 # docs/paper-notes.md 32) but get the clearance margin their error needs: HGT_CLR_K 5, the
 # parameter's top, chosen by the rule above over 1.25 / 2 / 3 / 4 / 5 (docs/results/
