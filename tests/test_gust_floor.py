@@ -110,11 +110,9 @@ def test_non_finite_and_huge_airspeeds_keep_the_command_finite() -> None:
 
 
 def test_on_for_the_attitude_laws_on_the_honest_plant_only() -> None:
-    """Given the honest plant, each attitude law but tecs flies SPD_GUST_K 5; the ideal
-    plant, tecs and the paper's thrust-channel laws keep 0."""
-    assert FlightSpec(controller="tecs", preset="realistic",
-                      sea_level=6).param_set()["SPD_GUST_K"] == 0.0
-    for law in ("ndoab-lift", "bs-lift", "pid-lift", "ndoab-preview"):
+    """Given the honest plant, each attitude law (tecs too, since its TECS_SPDWGHT 0) flies
+    SPD_GUST_K 5; the ideal plant and the paper's thrust-channel laws keep 0."""
+    for law in ("ndoab-lift", "bs-lift", "pid-lift", "tecs", "ndoab-preview"):
         assert HONEST_GAINS[law]["SPD_GUST_K"] == 5.0
         assert HONEST_GAINS[law]["SPD_GUST_S0"] == 3.0
         assert HONEST_GAINS[law]["SPD_GUST_VS"] == 18.0

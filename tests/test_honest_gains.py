@@ -46,6 +46,27 @@ def test_tecs_height_priority_beats_the_energy_balance_in_gusts() -> None:
         assert rmse(seed) < 0.67 * rmse(seed, ("TECS_SPDWGHT", 1.0))
 
 
+def test_tecs_keeps_clear_of_the_sea_at_level_7_with_the_gust_floor() -> None:
+    """tecs's honest set flies the gust floor on its airspeed command (honest_gains.py): in
+    clearance mode at level 7, beam seas, h_cmd = H_MIN, seed 2007 (off the tuning seeds and
+    the study's) completes above H_MIN with it and stalls without it."""
+    from autopilot.reference import PaperScenario
+    from gcs_tools.flight import fly
+
+    def metrics(*params: tuple[str, float]) -> dict[str, object]:
+        spec = FlightSpec(controller="tecs", preset="realistic", sea_level=7,
+                          encounter="head", seed=2007, honest=(("heading_deg", 90.0),),
+                          params=(("HGT_MODE", 2.0), *params),
+                          scenario=PaperScenario(duration_s=300.0, final_h_m=5.0))
+        return dict(fly(spec).metrics())
+
+    assert HONEST_GAINS["tecs"]["SPD_GUST_K"] > 0.0
+    with_floor = metrics()
+    assert with_floor["outcome"] == "completed"
+    assert float(with_floor["min_clearance_m"]) > 5.0  # type: ignore[arg-type]
+    assert metrics(("SPD_GUST_K", 0.0))["outcome"] == "envelope"
+
+
 def test_preview_law_rides_out_a_tail_gust_with_the_envelope_protection() -> None:
     """ndoab-preview's honest set arms the envelope protection (honest_gains.py): at level 5
     in following seas, seed 4's tail gust at ~617 s takes the airspeed below the envelope's

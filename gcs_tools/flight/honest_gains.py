@@ -95,10 +95,10 @@ for _law in ("ndoab", "bs", "pid", "smc", "ndi", "eso", "ldo"):
 # loop. SPD_GUST_K 5 with SPD_GUST_VS 16 m/s, SPD_GUST_TAU 30 s and SPD_GUST_VMAX 31 m/s (the
 # defaults) chosen on seeds 1000-1011, 708 s, levels 5-7 at headings 180 / 90 / 0
 # (ndoab-lift): the level-6 and -7 flights completed 31 of 36 and 22 of 24, against 16 and 6
-# at CRUISE_SPD; K 5.5 completed 32 and 22 and moved level 5 more. Not tecs: its energy
-# balance trades height for the faster command (seeds 1000-1007, the floor's first setting:
-# at level 6, headings 180 and 90, 8 impacts in 16 with the floor, 4 without; at level 7,
-# heading 90, 8 and 7 of 8)
+# at CRUISE_SPD; K 5.5 completed 32 and 22 and moved level 5 more. Not tecs with its weight
+# TECS_SPDWGHT 1: its energy balance trades height for the faster command (seeds 1000-1007,
+# the floor's first setting: at level 6, headings 180 and 90, 8 impacts in 16 with the floor,
+# 4 without; at level 7, heading 90, 8 and 7 of 8); with weight 0 below
 # SPD_GUST_S0 3 m/s: the floor starts at the cap and comes down as the gusts are measured
 # (level 7, seeds 0-7, headings 90 and 0: 12 of 16 ndoab-preview flights completed against
 # 8 without it, 6 of whose 8 stalls came in the first 70 s; ndoab-lift 16 of 16 against 14)
@@ -106,8 +106,15 @@ for _law in ("ndoab", "bs", "pid", "smc", "ndi", "eso", "ldo"):
 # 29.9-30.2 at level 6 (ndoab-lift, seeds 1000-1011, headings 180 / 90 / 0: 36 of 36 level-6
 # flights completed, against 30 with VS 16; ndoab-preview at headings 180 and 0: 48 of 48 at
 # levels 5-6, against 46)
+# tecs flies it too since its TECS_SPDWGHT 0 (the pitch no longer trades the faster command
+# into height; docs/paper-notes.md 43): seeds 1000-1031, 300 s, clearance mode (h_cmd =
+# H_MIN), every heading: levels 6 / 7 completed 160 / 128 of 160 / 128 with it (lowest
+# clearance 6.75 / 8.31 m), against 147 / 89 without (3 and 11 flights below H_MIN); follow
+# mode, seeds 1000-1015, headings 180 / 90 / 0: levels 6 / 7 48 / 32 of 48 / 32 against
+# 42 / 23, the median RMSE 0.93-1.52 / 1.61-2.29 m against 1.04-1.48 / 1.91-2.67, and at
+# levels 4-5 3-11 % higher (0.36-0.95 m against 0.34-0.90)
 GUST_FLOOR: dict[str, float] = {"SPD_GUST_K": 5.0, "SPD_GUST_S0": 3.0, "SPD_GUST_VS": 18.0}
-for _law in ("ndoab-lift", "bs-lift", "pid-lift", "ndoab-preview"):
+for _law in ("ndoab-lift", "bs-lift", "pid-lift", "tecs", "ndoab-preview"):
     HONEST_GAINS[_law] = HONEST_GAINS[_law] | GUST_FLOOR
 """Law -> parameter -> value, for the honest plant."""
 
