@@ -128,7 +128,6 @@ class Controller:
                 ("rho_kg_m3", m.air_density_kg_m3), ("area_m2", m.wing_area_m2),
                 ("cl0", m.cl0), ("cl_alpha", m.cl_alpha), ("k", m.kernel_constants),
                 ("h_min_m", p["H_MIN"]), ("clr_k", p["HGT_CLR_K"]),
-                ("clr_e", p["HGT_CLR_E"]),
                 ("mean_tau_s", p["HGT_MEAN_TAU"]), ("var_tau_s", p["HGT_VAR_TAU"]),
                 ("follow_k", p["HGT_FOLLOW_K"])):
             c[name] = value

@@ -49,10 +49,6 @@ TABLE: tuple[Param, ...] = (
     _P("HGT_CLR_K", "", 0.0, 5.0, 1.25,
        "Clearance mode: h_d = max(h_cmd, H_MIN + HGT_CLR_K Hs_est), above the mean surface "
        "(chosen on seeds 1000-1007, paper-notes section 29)"),
-    _P("HGT_CLR_E", "", 0.0, 10.0, 0.0,
-       "Clearance mode: the floor also adds HGT_CLR_E times the standard deviation of the "
-       "law's own height error above the mean surface (h - h_d, over HGT_VAR_TAU); 0 off "
-       "(paper-notes section 44)"),
     _P("HGT_FOLLOW_K", "", 0.0, 1.0, 1.0,
        "Follow mode: the fraction of the wave followed (1 the local surface, 0 the mean)"),
     _P("HGT_MEAN_TAU", "s", 1.0, 1000.0, 30.0, "Sea estimator: mean-surface window"),

@@ -97,40 +97,6 @@ def test_clearance_raises_h_d_with_the_estimated_sea() -> None:
             assert dbg.e_h_m == pytest.approx(8.0 - (20.0 - dbg.eta_mean_m), rel=1e-12)
 
 
-def test_clearance_error_margin_adds_the_spread_of_the_law_s_own_error() -> None:
-    """Given clearance mode with HGT_CLR_E 2 over the 2 m sinusoid and h_cal swinging 3 m
-    (the law's error spreads), when 300 s of samples are fed, then each step's h_d is
-    max(h_cmd, H_MIN + HGT_CLR_K Hs_est + 2 sigma_e), sigma_e the spread of the steps
-    before's errors h - h_d (an expanding-then-exponential mean and variance, as the sea
-    estimator's); with HGT_CLR_E 0 the margin is HGT_CLR_K's alone; with h_cal held (the
-    error moved only by the estimator's start) the margin dies away, it does not feed on
-    itself."""
-    p = ParamSet(for_paper("ndoab-lift") | {"HGT_MODE": 2, "HGT_CLR_E": 2.0})
-    clr_k, tau_m, tau_v = p["HGT_CLR_K"], p["HGT_MEAN_TAU"], p["HGT_VAR_TAU"]
-    for e_gain, swing in ((2.0, 3.0), (0.0, 3.0), (2.0, 0.0)):
-        ctrl = Controller(ParamSet(dict(p) | {"HGT_CLR_E": e_gain}))
-        n, mean, var, floors = 0, 0.0, 0.0, []
-        for k in range(30_001):
-            t = k * DT
-            h_cal = 20.0 + swing * math.sin(0.05 * t)
-            _, dbg = ctrl.update(_sensors(t, 2.0 * math.sin(0.8 * t), h_cal),
-                                 RefPoint(8.0, 0.0, 0.0), DT)
-            floor = 5.0 + clr_k * dbg.hs_est_m + e_gain * math.sqrt(var)
-            assert dbg.h_d_m == pytest.approx(max(8.0, floor), rel=1e-9, abs=1e-9)
-            err = (h_cal - dbg.eta_mean_m) - dbg.h_d_m
-            n += 1
-            w_m, w_v = max(DT / tau_m, 1.0 / n), max(DT / tau_v, 1.0 / n)
-            mean += w_m * (err - mean)
-            var += w_v * ((err - mean) ** 2 - var)
-            floors.append(floor - 5.0 - clr_k * dbg.hs_est_m)
-        if e_gain == 0.0:
-            assert max(floors) < 1e-9
-        elif swing:
-            assert 2.0 < floors[-1] < 2.0 * 3.0  # 2 sigma_e of a 3 m swing's error
-        else:  # only the estimator's start moves h - h_d: the margin it left dies away
-            assert floors[-1] < min(2.5, 0.5 * max(floors))
-
-
 @pytest.mark.parametrize("follow_k", [0.0, 0.4, 1.0])
 def test_follow_fraction_blends_the_radar_height_with_the_mean_surface(follow_k: float
                                                                        ) -> None:

@@ -62,7 +62,6 @@ from autopilot.laws._shared import (
     SHARED_STATE,
     Rec,
     airframe,
-    clearance_error_update,
     pitch_law,
     radar_hold,
     radar_store,
@@ -105,7 +104,7 @@ SHARED_CONFIG: tuple[tuple[typing.Any, ...], ...] = (
     ("mass_kg", _F8), ("rho_kg_m3", _F8), ("area_m2", _F8), ("cl0", _F8),  # the model's
     ("cl_alpha", _F8),  # 1/rad
     ("k", _F8, (12,)),  # AirframeParams.kernel_constants (seaskim/_kernels.py gives the order)
-    ("h_min_m", _F8), ("clr_k", _F8), ("clr_e", _F8),  # H_MIN, HGT_CLR_K, HGT_CLR_E
+    ("h_min_m", _F8), ("clr_k", _F8),  # H_MIN, HGT_CLR_K
     ("mean_tau_s", _F8), ("var_tau_s", _F8),  # HGT_MEAN_TAU, HGT_VAR_TAU
     ("follow_k", _F8),  # HGT_FOLLOW_K
 )
@@ -211,8 +210,7 @@ def control_step(core: np.ndarray) -> None:
     In mode mean or clearance (with a finite inertial height ``h_cal_m``; without one the
     step is flown in follow mode) the law tracks the height above the estimated mean
     surface, h_cal - eta_mean (rate V sin(gamma) - eta_mean'), and in clearance mode
-    h_d = max(h_cmd, H_MIN + HGT_CLR_K Hs_est + HGT_CLR_E sigma_e) (held: its rates are those
-    of h_cmd or 0; sigma_e the running spread of h - h_d, ``_shared.clearance_error_update``);
+    h_d = max(h_cmd, H_MIN + HGT_CLR_K Hs_est) (held: its rates are those of h_cmd or 0);
     realistic-sea-skimming section 5. The failsafe flies the same, whatever the mode, the
     mean surface held still.
     """
@@ -270,13 +268,8 @@ def control_step(core: np.ndarray) -> None:
             x.hdot_m_s = inp.v_m_s * math.sin(inp.gamma_rad) - sea.rate_m_s
             if mode == 2:
                 floor = c.h_min_m + c.clr_k * (hs_est if math.isfinite(hs_est) else 0.0)
-                if c.clr_e > 0.0:  # and the law's own error's margin (paper-notes 44)
-                    floor += c.clr_e * math.sqrt(s.clr.err_var_m2)
                 if floor > h_d_m:
                     h_d_m, hdot_d_m_s, hddot_d_m_s2 = floor, 0.0, 0.0
-                if c.clr_e > 0.0:
-                    clearance_error_update(s.clr, x.h_m - h_d_m, inp.dt_s, c.mean_tau_s,
-                                           c.var_tau_s)
         elif follow_k != 1.0:  # follow mode, a fraction of the wave: a blend with mean's
             x.h_m = follow_k * held_h + (1.0 - follow_k) * (h_cal_m - eta_mean)
             x.hdot_m_s = follow_k * held_hdot + (1.0 - follow_k) * (

@@ -37,10 +37,8 @@ SEA_STATE: StateDecl = (("n", 0.0), ("mean_m", 0.0), ("var_m2", 0.0), ("eta_m", 
                         ("eta_mean_m", _NAN), ("rate_m_s", 0.0), ("hs_m", _NAN))
 """The sea estimator (autopilot/sea_estimator.py): samples, mean, variance, then its last
 estimate (eta, mean surface, the mean's rate, Hs)."""
-CLEARANCE_STATE: StateDecl = (("n", 0.0), ("err_mean_m", 0.0), ("err_var_m2", 0.0))
-"""Clearance mode's own height error h - h_d (HGT_CLR_E): samples, its mean and variance."""
 SHARED_STATE: StateDecl = (("radar", RADAR_STATE), ("ndo", NDO_STATE), ("sea", SEA_STATE),
-                           ("fs", FAILSAFE_STATE), ("clr", CLEARANCE_STATE))
+                           ("fs", FAILSAFE_STATE))
 """The state every law may read (a reset restores these values)."""
 
 
@@ -189,23 +187,6 @@ def ndo_advance(ndo: Rec, gain: float, x2: float, f: float, g: float, u: float,
     if ndo.on:
         z = ndo.z
         ndo.z = z + dt_s * ndo_z_rate(z, gain, x2, f, g, u)
-
-
-@njit(cache=True)
-def clearance_error_update(clr: Rec, err_m: float, dt_s: float, mean_tau_s: float,
-                           var_tau_s: float) -> None:
-    """One height error h - h_d above the mean surface into ``clr`` (:data:`CLEARANCE_STATE`):
-    its expanding-then-exponential mean and variance about it, as :func:`sea_update`'s of
-    eta. The variance, not the mean square: an error the floor's own rise leaves (the law
-    lagging it) is a steady offset, not a spread, so the margin cannot feed itself."""
-    clr.n += 1.0
-    n = clr.n
-    w_mean = fmax(dt_s / mean_tau_s, 1.0 / n)
-    w_var = fmax(dt_s / var_tau_s, 1.0 / n)
-    mean = clr.err_mean_m + w_mean * (err_m - clr.err_mean_m)
-    clr.err_mean_m = mean
-    dev = err_m - mean
-    clr.err_var_m2 += w_var * (dev * dev - clr.err_var_m2)
 
 
 @njit(cache=True)
