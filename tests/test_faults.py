@@ -406,9 +406,10 @@ faults = []
     assert flight_key(FlightSpec(), "x") == "ndoab-L7-paper-fixed-s0-x-a81511ee6d"
     # the honest plant's flights: their key also covers the non-default parameters as
     # resolved since issue 22's retuning (gcs_tools/experiments/campaign_spec.flight_key);
-    # paper-notes 42 gave ndoab HGT_CLR_K 5 there (its key before: ...-x-3e017f4c84)
+    # paper-notes 44 gave ndoab HGT_CLR_K 6 there (its key before: ...-x-8b33d151d1 with
+    # paper-notes 42's 5, ...-x-3e017f4c84 before that)
     assert flight_key(FlightSpec(preset="realistic", encounter="head", sea_level=5), "x") == (
-        "ndoab-L5-realistic-head-s0-x-8b33d151d1")
+        "ndoab-L5-realistic-head-s0-x-0e0d3155ff")
     assert flight_key(stuck, "x") != flight_key(none, "x") != flight_key(two, "x")
     for bad, match in ((["radar-stuck:soon"], "faults: fault"), ("radar-loss", "list of"),
                        ([3], "list of")):

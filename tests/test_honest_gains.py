@@ -3,6 +3,8 @@ and --param still overrides them."""
 
 from __future__ import annotations
 
+import pytest
+
 from gcs_tools.flight import FlightSpec
 from gcs_tools.flight.honest_gains import HONEST_GAINS
 
@@ -65,6 +67,33 @@ def test_tecs_keeps_clear_of_the_sea_at_level_7_with_the_gust_floor() -> None:
     assert with_floor["outcome"] == "completed"
     assert float(with_floor["min_clearance_m"]) > 5.0  # type: ignore[arg-type]
     assert metrics(("SPD_GUST_K", 0.0))["outcome"] == "envelope"
+
+
+@pytest.mark.parametrize(("law", "seed", "without"), [("ndoab", 2000, "completed"),
+                                                     ("pid", 2003, "impact")])
+def test_thrust_laws_keep_clear_of_the_sea_with_their_clearance_margin(
+        law: str, seed: int, without: str) -> None:
+    """The thrust-channel laws' honest set raises clearance mode's HGT_CLR_K to 6 (pid 10;
+    honest_gains.py, paper-notes 44). Level 4, head seas, h_cmd = H_MIN, seeds off the
+    tuning ones and the study's: with it the flight completes above H_MIN; with the paper's
+    1.25 it comes below H_MIN, ndoab's completing, pid's into the sea."""
+    from autopilot.reference import PaperScenario
+    from gcs_tools.flight import fly
+
+    def metrics(*params: tuple[str, float]) -> dict[str, object]:
+        spec = FlightSpec(controller=law, preset="realistic", sea_level=4, encounter="head",
+                          seed=seed, params=(("HGT_MODE", 2.0), *params),
+                          scenario=PaperScenario(duration_s=300.0, final_h_m=5.0))
+        return dict(fly(spec).metrics())
+
+    assert HONEST_GAINS[law]["HGT_CLR_K"] == (10.0 if law == "pid" else 6.0)
+    with_margin = metrics()
+    assert with_margin["outcome"] == "completed"
+    assert float(with_margin["min_clearance_m"]) > 5.0  # type: ignore[arg-type]
+    bare = metrics(("HGT_CLR_K", 1.25))
+    assert bare["outcome"] == without
+    if without == "completed":
+        assert float(bare["min_clearance_m"]) < 5.0  # type: ignore[arg-type]
 
 
 def test_preview_law_rides_out_a_tail_gust_with_the_envelope_protection() -> None:

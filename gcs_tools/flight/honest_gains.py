@@ -83,14 +83,16 @@ ENVELOPE_PROTECTION: dict[str, float] = {"FS_ENVL_ENABLE": 1.0, "FS_ASPD_MIN": 2
 for _law in ("tecs", "ndoab-preview"):
     HONEST_GAINS[_law] = HONEST_GAINS[_law] | ENVELOPE_PROTECTION
 # The paper's thrust-channel laws keep their paper gains (no set flies them on the 26 N engine:
-# docs/paper-notes.md 32) but get the clearance margin their error needs: HGT_CLR_K 5, the
-# parameter's top, chosen by the rule above over 1.25 / 2 / 3 / 4 / 5 (docs/results/
-# hgt-clr-k/honest-plant-thrust-laws.json). It holds ndoab and ndi (lowest 6.26 and 5.50 m
-# at level 4); bs, eso and ldo come to 5.22-5.38 m, inside the rule's 0.5 m, and smc and pid
-# below H_MIN (3.48 and 1.12 m) even at 5. Most of their flights stall before (level 5:
-# 12-13 of 24 complete at k 5; pid 6)
-for _law in ("ndoab", "bs", "pid", "smc", "ndi", "eso", "ldo"):
-    HONEST_GAINS[_law] = {"HGT_CLR_K": 5.0}
+# docs/paper-notes.md 32) but get the clearance margin their error needs: HGT_CLR_K 6, and 10
+# for pid (docs/paper-notes.md 44), each law's smallest of 5 / 6 / 8 / 10 by the rule above
+# on seeds 1000-1015, levels 4-5, headings 180 / 90 / 0 (docs/results/hgt-clr-k/
+# honest-plant-thrust-laws-k10.json): the lowest clearance at 6 is 5.99-6.47 m (pid 2.21 m;
+# 3.42 at 8, 6.43 at 10); at 5 ndoab, bs and smc came to 5.47, 5.30 and 3.48 m (seeds
+# 1000-1015, every heading). Most of their flights stall before (level 5: 10-34 of 48
+# complete)
+for _law, _k in (("ndoab", 6.0), ("bs", 6.0), ("pid", 10.0), ("smc", 6.0), ("ndi", 6.0),
+                 ("eso", 6.0), ("ldo", 6.0)):
+    HONEST_GAINS[_law] = {"HGT_CLR_K": _k}
 # The gust floor on the airspeed command (docs/paper-notes.md 40): every attitude law's speed
 # loop. SPD_GUST_K 5 with SPD_GUST_VS 16 m/s, SPD_GUST_TAU 30 s and SPD_GUST_VMAX 31 m/s (the
 # defaults) chosen on seeds 1000-1011, 708 s, levels 5-7 at headings 180 / 90 / 0
