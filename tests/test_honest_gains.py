@@ -48,25 +48,29 @@ def test_tecs_height_priority_beats_the_energy_balance_in_gusts() -> None:
         assert rmse(seed) < 0.67 * rmse(seed, ("TECS_SPDWGHT", 1.0))
 
 
+def _clearance_flight(law: str, level: int, seed: int, honest: tuple[tuple[str, float], ...],
+                      *params: tuple[str, float]) -> dict[str, object]:
+    """The metrics of a 300 s clearance-mode flight commanding h_cmd = H_MIN (5 m) on the
+    honest plant, head seas unless ``honest`` gives a heading."""
+    from autopilot.reference import PaperScenario
+    from gcs_tools.flight import fly
+
+    spec = FlightSpec(controller=law, preset="realistic", sea_level=level, encounter="head",
+                      seed=seed, honest=honest, params=(("HGT_MODE", 2.0), *params),
+                      scenario=PaperScenario(duration_s=300.0, final_h_m=5.0))
+    return dict(fly(spec).metrics())
+
+
 def test_tecs_keeps_clear_of_the_sea_at_level_7_with_the_gust_floor() -> None:
     """tecs's honest set flies the gust floor on its airspeed command (honest_gains.py): in
     clearance mode at level 7, beam seas, h_cmd = H_MIN, seed 2007 (off the tuning seeds and
     the study's) completes above H_MIN with it and stalls without it."""
-    from autopilot.reference import PaperScenario
-    from gcs_tools.flight import fly
-
-    def metrics(*params: tuple[str, float]) -> dict[str, object]:
-        spec = FlightSpec(controller="tecs", preset="realistic", sea_level=7,
-                          encounter="head", seed=2007, honest=(("heading_deg", 90.0),),
-                          params=(("HGT_MODE", 2.0), *params),
-                          scenario=PaperScenario(duration_s=300.0, final_h_m=5.0))
-        return dict(fly(spec).metrics())
-
+    beam = (("heading_deg", 90.0),)
     assert HONEST_GAINS["tecs"]["SPD_GUST_K"] > 0.0
-    with_floor = metrics()
+    with_floor = _clearance_flight("tecs", 7, 2007, beam)
     assert with_floor["outcome"] == "completed"
     assert float(with_floor["min_clearance_m"]) > 5.0  # type: ignore[arg-type]
-    assert metrics(("SPD_GUST_K", 0.0))["outcome"] == "envelope"
+    assert _clearance_flight("tecs", 7, 2007, beam, ("SPD_GUST_K", 0.0))["outcome"] == "envelope"
 
 
 @pytest.mark.parametrize(("law", "seed", "without"), [("ndoab", 2000, "completed"),
@@ -77,20 +81,11 @@ def test_thrust_laws_keep_clear_of_the_sea_with_their_clearance_margin(
     honest_gains.py, paper-notes 44). Level 4, head seas, h_cmd = H_MIN, seeds off the
     tuning ones and the study's: with it the flight completes above H_MIN; with the paper's
     1.25 it comes below H_MIN, ndoab's completing, pid's into the sea."""
-    from autopilot.reference import PaperScenario
-    from gcs_tools.flight import fly
-
-    def metrics(*params: tuple[str, float]) -> dict[str, object]:
-        spec = FlightSpec(controller=law, preset="realistic", sea_level=4, encounter="head",
-                          seed=seed, params=(("HGT_MODE", 2.0), *params),
-                          scenario=PaperScenario(duration_s=300.0, final_h_m=5.0))
-        return dict(fly(spec).metrics())
-
     assert HONEST_GAINS[law]["HGT_CLR_K"] == (10.0 if law == "pid" else 6.0)
-    with_margin = metrics()
+    with_margin = _clearance_flight(law, 4, seed, ())
     assert with_margin["outcome"] == "completed"
     assert float(with_margin["min_clearance_m"]) > 5.0  # type: ignore[arg-type]
-    bare = metrics(("HGT_CLR_K", 1.25))
+    bare = _clearance_flight(law, 4, seed, (), ("HGT_CLR_K", 1.25))
     assert bare["outcome"] == without
     if without == "completed":
         assert float(bare["min_clearance_m"]) < 5.0  # type: ignore[arg-type]
