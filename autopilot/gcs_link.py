@@ -442,6 +442,11 @@ class GcsLink:
             if frames:
                 out.append(Routed(tuple(frames), to, exclude))
 
+        # Items reached go out before this call's streams: a MISSION_CURRENT saying COMPLETE
+        # must not reach a station ahead of the MISSION_ITEM_REACHED of the last items.
+        while self.vehicle.mission is not None and self.vehicle.mission.reached:
+            self._send(M.MAVLink_mission_item_reached_message(
+                self.vehicle.mission.reached.pop(0)))
         self._broadcast += self._take()
         if self._broadcast:
             out.append(Routed(tuple(self._broadcast)))
@@ -464,9 +469,6 @@ class GcsLink:
                 self.counters.drop(f"telemetry {type(e).__name__}"[:40])
             route(station, exclude)
         route(self.missions.tick(now))  # retries to the uploading station, whoever spoke last
-        while self.vehicle.mission is not None and self.vehicle.mission.reached:
-            self._send(M.MAVLink_mission_item_reached_message(
-                self.vehicle.mission.reached.pop(0)))
         for station, queue in list(self._param_queues.items()):
             for _ in range(min(len(queue), 10)):
                 self._send(self._param_value(queue.pop(0)))

@@ -409,6 +409,24 @@ def test_auto_flies_the_uploaded_mission_along_the_track() -> None:
     assert (cur.seq, cur.total, cur.mission_state) == (3, 4, M.MISSION_STATE_COMPLETE)
 
 
+def test_items_reached_go_out_before_the_mission_current_that_says_complete() -> None:
+    """A station that stops listening at MISSION_CURRENT COMPLETE (as tests/test_mission_peers
+    does) still gets every MISSION_ITEM_REACHED: in one tick the last items are reached and
+    the mission completes, and the reached items come first."""
+    v = _vehicle()
+    g = _Gcs(GcsLink(v))
+    _upload(g, MISSION)
+    t, x = 1.0, 25.0
+    while v.mission is not None and 3 not in v.mission.reached:  # no ticks: all queued
+        t, x = t + 0.01, x + V_M_S * 0.01
+        v.step(_sensors(t, x, v.reference.at(t).h_m))
+        assert t < 200.0
+    kinds = [(m.get_type(), getattr(m, "seq", None), getattr(m, "mission_state", None))
+             for m in g.tick(t)]
+    done = kinds.index(("MISSION_CURRENT", 3, M.MISSION_STATE_COMPLETE))
+    assert [s for k, s, _ in kinds[:done] if k == "MISSION_ITEM_REACHED"] == [0, 1, 2, 3]
+
+
 def test_mission_current_without_a_mission() -> None:
     g = _Gcs(GcsLink(_vehicle()))
     cur = _of(g.tick(0.0), "MISSION_CURRENT")[0]
