@@ -46,7 +46,7 @@ TABLE: tuple[Param, ...] = (
        integer=True),
     # 1.25: the smallest of 0.5/0.75/1/1.25 that kept min clearance >= H_MIN on seeds
     # 1000-1007 (not the study's), the floor binding (docs/paper-notes.md section 29)
-    _P("HGT_CLR_K", "", 0.0, 10.0, 1.25,
+    _P("HGT_CLR_K", "", 0.0, 20.0, 1.25,
        "Clearance mode: h_d = max(h_cmd, H_MIN + HGT_CLR_K Hs_est), above the mean surface "
        "(chosen on seeds 1000-1007, paper-notes section 29)"),
     _P("HGT_FOLLOW_K", "", 0.0, 1.0, 1.0,
