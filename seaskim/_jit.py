@@ -16,6 +16,9 @@ from typing import Any
 
 from numba.core import caching
 
+_DEPENDENCIES: dict[str, tuple[str, ...]] = {}
+"""Each stamped source file (absolute) and the files its cached functions depend on."""
+
 
 def cache_depends_on(source_file: str, *dependencies: str) -> None:
     """Make numba's cache of the functions in ``source_file`` stale when a dependency changes.
@@ -25,38 +28,49 @@ def cache_depends_on(source_file: str, *dependencies: str) -> None:
     the cached ``plant_advance`` would still integrate the old equations. This adds the
     dependencies' contents to the stamp of every function of ``source_file`` (call it before
     the ``@njit(cache=True)`` decorators run; a compiled runner in another module can do the
-    same with this module among its dependencies).
+    same with this module among its dependencies). Calls for the same file add up.
     """
     target = os.path.abspath(source_file)
     deps = tuple(os.path.abspath(d) for d in dependencies)
+    _DEPENDENCIES[target] = tuple(dict.fromkeys(_DEPENDENCIES.get(target, ()) + deps))
+    if not _installed:
+        _install()
 
-    def stamp(own: Any) -> tuple[Any, ...]:
-        hashes = []
-        for d in deps:
-            st = os.stat(d)
-            hashes.append(caching._hash_source_file(d, st.st_mtime, st.st_size))
-        return (own, *hashes)
+
+_installed: list[bool] = []
+
+
+def _install() -> None:
+    """Put a dependency-aware locator ahead of each of numba's own (once per process)."""
 
     def wrap(base: Any) -> Any:
         class Locator(base):
+            _seaskim_target = ""
+
             def get_source_stamp(self) -> tuple[Any, ...]:
-                return stamp(super().get_source_stamp())
+                hashes = []
+                for d in _DEPENDENCIES[self._seaskim_target]:
+                    st = os.stat(d)
+                    hashes.append(caching._hash_source_file(d, st.st_mtime, st.st_size))
+                return (super().get_source_stamp(), *hashes)
 
             @classmethod
             def from_function(cls, py_func: Any, py_file: str) -> Any:
-                if os.path.abspath(py_file) != target:
+                target = os.path.abspath(py_file)
+                if target not in _DEPENDENCIES:
                     return None
-                return super().from_function(py_func, py_file)
+                locator = super().from_function(py_func, py_file)
+                if locator is not None:
+                    locator._seaskim_target = target
+                return locator
 
         Locator.__name__ = Locator.__qualname__ = f"DependencyAware{base.__name__}"
         return Locator
 
     bases = (caching.UserProvidedCacheLocator, caching.InTreeCacheLocator,
              caching.UserWideCacheLocator)
-    classes = caching.CacheImpl._locator_classes
-    classes[:0] = [wrap(b) for b in bases]
-
-
+    caching.CacheImpl._locator_classes[:0] = [wrap(b) for b in bases]
+    _installed.append(True)
 
 
 def fast_entry(dispatcher: Any, *args: object) -> Any:

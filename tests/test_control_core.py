@@ -171,3 +171,24 @@ def test_the_cache_stamp_covers_the_kernels_and_every_law_it_links() -> None:
         with open(path, "rb") as f:
             assert hashlib.sha256(f.read()).digest() in stamp, path
     assert len(_core.LAW_FILES) >= 7  # ndoab (and ldo), bs, pid, smc, ndi, eso, the lift laws
+
+
+def test_each_laws_cached_step_goes_stale_with_the_kit_it_links() -> None:
+    """A law's own cached step has the families' compiled frames built in, so its stamp
+    covers the kit's files (autopilot.laws.kit.njit), and ndoab-preview's also the law and
+    the predictor it calls: an edit of, say, the airspeed loop recompiles every law."""
+    import hashlib
+
+    from autopilot import preview
+    from autopilot.laws import LAWS, kit, ndoab_lift
+
+    def digest(path: str) -> bytes:
+        with open(path, "rb") as f:
+            return hashlib.sha256(f.read()).digest()
+
+    for name, cls in LAWS.items():
+        stamp = cls.step._cache._impl.locator.get_source_stamp()
+        for path in kit.FAMILY_FILES:
+            assert digest(path) in stamp, (name, path)
+    stamp = LAWS["ndoab-preview"].step._cache._impl.locator.get_source_stamp()
+    assert digest(ndoab_lift.__file__) in stamp and digest(preview.__file__) in stamp

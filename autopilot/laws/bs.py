@@ -3,12 +3,11 @@ paper's structure (``autopilot.laws._thrust``)."""
 
 from __future__ import annotations
 
-from numba import njit
-
 from autopilot.laws import register
 from autopilot.laws._shared import Rec, backstepping_u
 from autopilot.laws._thrust import thrust_applied, thrust_finish, thrust_frame
 from autopilot.laws.base import ThrustLaw
+from autopilot.laws.kit import njit
 
 
 @njit(cache=True)

@@ -12,15 +12,19 @@
   (Eq. 20), :func:`ndo_estimate` and :func:`ndo_advance` (Eq. 15, on ``s.ndo``),
   :func:`pitch_law` (Eq. 13), :func:`clip`, :func:`sat_thrust`, :func:`sat_elevator`;
 - the rows the families read: :data:`SHARED_PARAMS` (``c.bs``, ``c.ndo``),
-  :data:`ATTITUDE_PARAMS` (``c.att``, ``c.spd``); ``njit`` (numba's, to compile a step with
-  ``cache=True``) and ``Rec`` (the type hint of a record).
+  :data:`ATTITUDE_PARAMS` (``c.att``, ``c.spd``); :func:`njit` (numba's, to compile a step
+  with ``cache=True``, its cache stamped with the kit's files) and ``Rec`` (the type hint of
+  a record).
 """
 
 from __future__ import annotations
 
-from numba import njit
+import sys
+from typing import Any
 
-from autopilot.laws import register
+import numba
+
+from autopilot.laws import _attitude, _shared, _thrust, register
 from autopilot.laws._attitude import (
     ATTITUDE_PARAMS,
     AttitudeLaw,
@@ -44,6 +48,28 @@ from autopilot.laws._shared import (
 from autopilot.laws._thrust import thrust_applied, thrust_finish, thrust_frame
 from autopilot.laws.base import SHARED_PARAMS, Law, ThrustLaw
 from autopilot.paramdef import Param
+from seaskim import _kernels
+from seaskim._jit import cache_depends_on
+
+FAMILY_FILES: tuple[str, ...] = (_attitude.__file__, _shared.__file__, _thrust.__file__,
+                                 _kernels.__file__)
+"""The source files whose compiled functions a law's step links in (the families' frames,
+the shared formulas, the airframe kernels)."""
+_STAMPED: set[str] = set()
+
+
+def njit(*args: Any, **kwargs: Any) -> Any:
+    """numba's ``njit``; with ``cache=True`` the calling module's cached functions also go
+    stale when one of :data:`FAMILY_FILES` changes (numba stamps a cached function with its
+    own file only, though it has the kit's compiled callees built in: an edit of, say,
+    ``speed_hold`` would otherwise leave every law's cached step flying the old one;
+    ``seaskim._jit.cache_depends_on``)."""
+    if kwargs.get("cache"):
+        caller = sys._getframe(1).f_globals.get("__file__")
+        if caller is not None and caller not in _STAMPED:
+            _STAMPED.add(caller)
+            cache_depends_on(caller, *FAMILY_FILES)
+    return numba.njit(*args, **kwargs)
 
 __all__ = ["ATTITUDE_PARAMS", "SHARED_PARAMS", "AttitudeLaw", "Law", "Param", "Rec",
            "ThrustLaw", "alpha_for_lift", "attitude_finish", "attitude_frame",

@@ -5,12 +5,11 @@ T = (hddot_d - f_h + Kd edot + Kp e_h) / g_hT, in the paper's structure
 
 from __future__ import annotations
 
-from numba import njit
-
 from autopilot.laws import register
 from autopilot.laws._shared import Rec
 from autopilot.laws._thrust import thrust_applied, thrust_finish, thrust_frame
 from autopilot.laws.base import ThrustLaw
+from autopilot.laws.kit import njit
 from autopilot.paramdef import Param
 
 

@@ -7,12 +7,11 @@ NDO's estimate, in the paper's structure (``autopilot.laws._thrust``).
 
 from __future__ import annotations
 
-from numba import njit
-
 from autopilot.laws import register
 from autopilot.laws._shared import Rec, backstepping_u, ndo_advance, ndo_estimate, ndo_gain
 from autopilot.laws._thrust import thrust_applied, thrust_finish, thrust_frame
 from autopilot.laws.base import ThrustLaw
+from autopilot.laws.kit import njit
 
 
 @njit(cache=True)

@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from autopilot.laws import register
 from autopilot.laws._attitude import (
     ATTITUDE_PARAMS,
@@ -35,6 +33,7 @@ from autopilot.laws._attitude import (
     speed_hold,
 )
 from autopilot.laws._shared import Rec, backstepping_u, ndo_advance, ndo_estimate, ndo_gain
+from autopilot.laws.kit import njit
 from autopilot.paramdef import Param
 from seaskim.airframe import G_M_S2
 

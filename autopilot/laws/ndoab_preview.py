@@ -40,9 +40,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
-from autopilot.laws import register
+from autopilot import preview
+from autopilot.laws import ndoab_lift, register
 from autopilot.laws._attitude import (
     ATTITUDE_PARAMS,
     AttitudeLaw,
@@ -61,6 +60,7 @@ from autopilot.laws._shared import (
     ndo_estimate,
     ndo_gain,
 )
+from autopilot.laws.kit import njit
 from autopilot.laws.ndoab_lift import LIFT_PARAMS, gust_fade, lift_step
 from autopilot.paramdef import Param
 from autopilot.preview import (
@@ -70,8 +70,10 @@ from autopilot.preview import (
     surface_jets_both_rec,
     surface_jets_rec,
 )
+from seaskim._jit import cache_depends_on
 from seaskim.airframe import G_M_S2
 
+cache_depends_on(__file__, ndoab_lift.__file__, preview.__file__)  # beyond the kit's (njit)
 _P = Param
 PREVIEW_PARAMS: tuple[Param, ...] = (
     _P("PV_WC", "rad/s", 0.5, 50.0, 4.0,

@@ -11,8 +11,6 @@ docs/paper-notes.md.
 
 from __future__ import annotations
 
-from numba import njit
-
 from autopilot.laws import register
 from autopilot.laws._attitude import (
     AttitudeLaw,
@@ -22,6 +20,7 @@ from autopilot.laws._attitude import (
     speed_hold,
 )
 from autopilot.laws._shared import Rec, clip
+from autopilot.laws.kit import njit
 from autopilot.paramdef import Param
 
 

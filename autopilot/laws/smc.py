@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from autopilot.laws import register
 from autopilot.laws._shared import Rec, ndo_advance, ndo_estimate, ndo_gain
 from autopilot.laws._thrust import thrust_applied, thrust_finish, thrust_frame
 from autopilot.laws.base import ThrustLaw
+from autopilot.laws.kit import njit
 from autopilot.paramdef import Param
 
 

@@ -28,8 +28,6 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from autopilot.laws import register
 from autopilot.laws._attitude import (
     AttitudeLaw,
@@ -40,6 +38,7 @@ from autopilot.laws._attitude import (
     lever_cos,
 )
 from autopilot.laws._shared import _V_MIN, Rec, clip, fmin
+from autopilot.laws.kit import njit
 from autopilot.paramdef import Param
 from seaskim.airframe import G_M_S2
 
