@@ -70,6 +70,18 @@ ATTITUDE_PARAMS: tuple[Param, ...] = (
        "Gust floor: the highest airspeed command it gives"),
     _P("SPD_GUST_S0", "m/s", 0.0, 20.0, 0.0,
        "Gust floor: the gust RMS assumed at the first step, before any is measured"),
+    _P("SPD_LIFT_ON", "", 0, 1, 0,
+       "Lift-margin floor on the airspeed command: 1 multiplies V_cmd by sqrt(r / (1 + "
+       "SPD_LIFT_DB)) while the measured lift ratio r (the model's lift at the measured alpha "
+       "and V over m g, mean over SPD_LIFT_TAU) is above 1 + SPD_LIFT_DB (0: off)",
+       integer=True),
+    _P("SPD_LIFT_DB", "", 0.0, 1.0, 0.1,
+       "Lift-margin floor: the lift ratio's dead band (0.1: 1.3 sigma of the realistic "
+       "preset's airframe draws)"),
+    _P("SPD_LIFT_TAU", "s", 1.0, 600.0, 60.0,
+       "Lift-margin floor: time constant of the lift ratio's running mean"),
+    _P("SPD_LIFT_VMAX", "m/s", 10.0, 40.0, 35.0,
+       "Lift-margin floor: the highest airspeed command it gives"),
 )
 """Rows read by every attitude law (declared once, on ``ndoab-lift``; the others read them):
 ``c.att`` and ``c.spd``."""
@@ -79,6 +91,7 @@ FRAME_STATE: StateDecl = (
     ("spd_i_m", 0.0),  # the airspeed loop's int (V_cmd - V) dt
     ("gust_mean_m_s", 0.0), ("gust_ms_m2_s2", 0.0),  # the gust floor's m and s^2 of V_cmd - V
     ("v_cmd_m_s", _NAN),  # the airspeed command of the last step (NaN before the first)
+    ("lift_ratio", 1.0),  # the lift-margin floor's running mean of L_model / (m g)
     ("thrust_prev_n", 0.0), ("thrust_prev_on", False),  # thrust applied over the last step
 )
 """One attitude law's frame state (``s.<key>.att``)."""
@@ -156,6 +169,9 @@ def airspeed_command(c: Rec, att: Rec, x: Rec) -> float:
         e = V_cmd(last step) - V,
         V_cmd = min(max(CRUISE_SPD, SPD_GUST_VS + SPD_GUST_K s), max(CRUISE_SPD, SPD_GUST_VMAX))
 
+    then, with SPD_LIFT_ON, the lift-margin floor: V_cmd sqrt(r / (1 + SPD_LIFT_DB)), at most
+    SPD_LIFT_VMAX, while the lift ratio r (:func:`lift_ratio`) is above 1 + SPD_LIFT_DB.
+
     s is the RMS of the airspeed error about its running mean m: the gusts, not a slow error
     such as a descent's; on a plant without turbulence it stays near 0 and V_cmd is
     CRUISE_SPD. s^2 starts at SPD_GUST_S0^2 (0 by default): a flight can start fast and slow
@@ -180,8 +196,36 @@ def airspeed_command(c: Rec, att: Rec, x: Rec) -> float:
         v_cmd = clip(g.gust_vs + g.gust_k * gust_rms(att), v0, max(v0, g.gust_vmax))
     else:
         v_cmd = v0
+    r = lift_ratio(c, att, x)
+    if g.lift_on > 0.5 and r > 1.0 + g.lift_db:
+        v_cmd = clip(v_cmd * math.sqrt(r / (1.0 + g.lift_db)), v_cmd, max(v_cmd, g.lift_vmax))
     att.v_cmd_m_s = v_cmd
     return v_cmd
+
+
+_RATIO_MAX = 4.0  # a step's lift ratio beyond +-this is a bad reading (4 g), left out of r
+
+
+@njit(cache=True)
+def lift_ratio(c: Rec, att: Rec, x: Rec) -> float:
+    """The lift-margin floor's lift ratio r, updated by this step (docs/paper-notes.md 45):
+
+        r' = (qbar S (CL0 + CLa alpha) / (m g) - r) / SPD_LIFT_TAU,   r(0) = 1,
+
+    with the controller's model (CL0, CLa, m) at the measured V and alpha = theta - gamma.
+    Averaged over a minute the lift is the weight, so r is how much more lift the model says
+    the wing makes than the aircraft needs: 1 on the model's airframe, 1 / 0.73 on one with
+    27 % less lift. Flying at V sqrt(r) restores the model's angle of attack, as the stall
+    speed grows with the square root of the load factor (PX4's FW_AIRSPD_MIN scaling with
+    bank, PX4 PR 7575). Measured whether or not SPD_LIFT_ON. A step whose ratio is not finite
+    or beyond +-4 (a bad reading: 1e30 m/s) leaves r as it was."""
+    qs = 0.5 * c.rho_kg_m3 * c.area_m2 * x.v_m_s * x.v_m_s
+    sample = qs * (c.cl0 + c.cl_alpha * (x.theta_rad - x.gamma_rad)) / (c.mass_kg * G_M_S2)
+    if math.isfinite(sample) and abs(sample) <= _RATIO_MAX:
+        a = x.dt_s / c.spd.lift_tau
+        a = a if a < 1.0 else 1.0
+        att.lift_ratio += a * (sample - att.lift_ratio)
+    return att.lift_ratio
 
 
 @njit(cache=True)
