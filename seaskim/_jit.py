@@ -33,15 +33,15 @@ def cache_depends_on(source_file: str, *dependencies: str) -> None:
     target = os.path.abspath(source_file)
     deps = tuple(os.path.abspath(d) for d in dependencies)
     _DEPENDENCIES[target] = tuple(dict.fromkeys(_DEPENDENCIES.get(target, ()) + deps))
-    if not _installed:
-        _install()
-
-
-_installed: list[bool] = []
+    _install()
 
 
 def _install() -> None:
-    """Put a dependency-aware locator ahead of each of numba's own (once per process)."""
+    """Put a dependency-aware locator ahead of each of numba's own, once per process (they
+    read :data:`_DEPENDENCIES` when numba asks for a stamp)."""
+    classes = caching.CacheImpl._locator_classes
+    if any(getattr(c, "_seaskim_target", None) is not None for c in classes):
+        return
 
     def wrap(base: Any) -> Any:
         class Locator(base):
@@ -69,8 +69,7 @@ def _install() -> None:
 
     bases = (caching.UserProvidedCacheLocator, caching.InTreeCacheLocator,
              caching.UserWideCacheLocator)
-    caching.CacheImpl._locator_classes[:0] = [wrap(b) for b in bases]
-    _installed.append(True)
+    classes[:0] = [wrap(b) for b in bases]
 
 
 def fast_entry(dispatcher: Any, *args: object) -> Any:

@@ -160,7 +160,7 @@ def command_filter(att: Rec, command: float, w: float, zeta: float, theta: float
 
 
 @njit(cache=True)
-def airspeed_command(c: Rec, att: Rec, x: Rec) -> float:
+def airspeed_command(c: Rec, att: Rec, x: Rec, lift_n: float) -> float:
     """The airspeed command V_cmd (m/s) of this step: CRUISE_SPD, raised in gusts by the gust
     floor (docs/paper-notes.md 40; PX4's FW_WIND_ARSP_SC raises the minimum airspeed with the
     wind the same way):
@@ -170,7 +170,8 @@ def airspeed_command(c: Rec, att: Rec, x: Rec) -> float:
         V_cmd = min(max(CRUISE_SPD, SPD_GUST_VS + SPD_GUST_K s), max(CRUISE_SPD, SPD_GUST_VMAX))
 
     then, with SPD_LIFT_ON, the lift-margin floor: V_cmd sqrt(r / (1 + SPD_LIFT_DB)), at most
-    SPD_LIFT_VMAX, while the lift ratio r (:func:`lift_ratio`) is above 1 + SPD_LIFT_DB.
+    SPD_LIFT_VMAX, while the lift ratio r (:func:`lift_ratio`, of the frame's model lift
+    ``lift_n``) is above 1 + SPD_LIFT_DB.
 
     s is the RMS of the airspeed error about its running mean m: the gusts, not a slow error
     such as a descent's; on a plant without turbulence it stays near 0 and V_cmd is
@@ -196,7 +197,7 @@ def airspeed_command(c: Rec, att: Rec, x: Rec) -> float:
         v_cmd = clip(g.gust_vs + g.gust_k * gust_rms(att), v0, max(v0, g.gust_vmax))
     else:
         v_cmd = v0
-    r = lift_ratio(c, att, x)
+    r = lift_ratio(c, att, x, lift_n)
     if g.lift_on > 0.5 and r > 1.0 + g.lift_db:
         v_cmd = clip(v_cmd * math.sqrt(r / (1.0 + g.lift_db)), v_cmd, max(v_cmd, g.lift_vmax))
     att.v_cmd_m_s = v_cmd
@@ -207,20 +208,20 @@ _RATIO_MAX = 4.0  # a step's lift ratio beyond +-this is a bad reading (4 g), le
 
 
 @njit(cache=True)
-def lift_ratio(c: Rec, att: Rec, x: Rec) -> float:
+def lift_ratio(c: Rec, att: Rec, x: Rec, lift_n: float) -> float:
     """The lift-margin floor's lift ratio r, updated by this step (docs/paper-notes.md 45):
 
         r' = (qbar S (CL0 + CLa alpha) / (m g) - r) / SPD_LIFT_TAU,   r(0) = 1,
 
-    with the controller's model (CL0, CLa, m) at the measured V and alpha = theta - gamma.
+    with the controller's model (CL0, CLa, m) at the measured V and alpha = theta - gamma:
+    ``lift_n``, the frame's (:func:`attitude_frame`).
     Averaged over a minute the lift is the weight, so r is how much more lift the model says
     the wing makes than the aircraft needs: 1 on the model's airframe, 1 / 0.73 on one with
     27 % less lift. Flying at V sqrt(r) restores the model's angle of attack, as the stall
     speed grows with the square root of the load factor (PX4's FW_AIRSPD_MIN scaling with
     bank, PX4 PR 7575). Measured whether or not SPD_LIFT_ON. A step whose ratio is not finite
     or beyond +-4 (a bad reading: 1e30 m/s) leaves r as it was."""
-    qs = 0.5 * c.rho_kg_m3 * c.area_m2 * x.v_m_s * x.v_m_s
-    sample = qs * (c.cl0 + c.cl_alpha * (x.theta_rad - x.gamma_rad)) / (c.mass_kg * G_M_S2)
+    sample = lift_n / (c.mass_kg * G_M_S2)
     if math.isfinite(sample) and abs(sample) <= _RATIO_MAX:
         a = x.dt_s / c.spd.lift_tau
         a = a if a < 1.0 else 1.0
@@ -245,7 +246,7 @@ def speed_hold(c: Rec, att: Rec, x: Rec, fr: AttitudeFrame) -> float:
     V_cmd from :func:`airspeed_command`; the integral (``att.spd_i_m``) clamped to +-SPD_IMAX
     and frozen while the thrust is saturated in the direction of the error (anti-windup)."""
     m = c.mass_kg
-    err = airspeed_command(c, att, x) - x.v_m_s
+    err = airspeed_command(c, att, x, fr.lift_n) - x.v_m_s
     cos_a = lever_cos(fr.cos_alpha)
     base = m * (c.spd.kv * err + G_M_S2 * math.sin(x.gamma_rad)) + fr.drag_n
     thrust = (base + m * c.spd.ki * att.spd_i_m) / cos_a

@@ -19,7 +19,6 @@
 
 from __future__ import annotations
 
-import sys
 from typing import Any
 
 import numba
@@ -55,21 +54,22 @@ FAMILY_FILES: tuple[str, ...] = (_attitude.__file__, _shared.__file__, _thrust._
                                  _kernels.__file__)
 """The source files whose compiled functions a law's step links in (the families' frames,
 the shared formulas, the airframe kernels)."""
-_STAMPED: set[str] = set()
 
 
 def njit(*args: Any, **kwargs: Any) -> Any:
-    """numba's ``njit``; with ``cache=True`` the calling module's cached functions also go
-    stale when one of :data:`FAMILY_FILES` changes (numba stamps a cached function with its
-    own file only, though it has the kit's compiled callees built in: an edit of, say,
-    ``speed_hold`` would otherwise leave every law's cached step flying the old one;
-    ``seaskim._jit.cache_depends_on``)."""
-    if kwargs.get("cache"):
-        caller = sys._getframe(1).f_globals.get("__file__")
-        if caller is not None and caller not in _STAMPED:
-            _STAMPED.add(caller)
-            cache_depends_on(caller, *FAMILY_FILES)
-    return numba.njit(*args, **kwargs)
+    """numba's ``njit``; with ``cache=True`` the decorated function's module's cached
+    functions also go stale when one of :data:`FAMILY_FILES` changes (numba stamps a cached
+    function with its own file only, though it has the kit's compiled callees built in: an
+    edit of, say, ``speed_hold`` would otherwise leave every law's cached step flying the old
+    one; ``seaskim._jit.cache_depends_on``)."""
+    if not kwargs.get("cache"):
+        return numba.njit(*args, **kwargs)
+
+    def decorate(func: Any) -> Any:
+        cache_depends_on(func.__code__.co_filename, *FAMILY_FILES)
+        return numba.njit(*args, **kwargs)(func)
+
+    return decorate
 
 __all__ = ["ATTITUDE_PARAMS", "SHARED_PARAMS", "AttitudeLaw", "Law", "Param", "Rec",
            "ThrustLaw", "alpha_for_lift", "attitude_finish", "attitude_frame",

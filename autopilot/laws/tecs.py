@@ -52,7 +52,7 @@ def tecs_step(c: Rec, s: Rec, x: Rec, out: Rec) -> None:
     st, g, att = s.tecs, c.tecs, s.tecs.att
     fr = attitude_frame(c, att, x)
     gr = G_M_S2
-    mass, v0, v = c.mass_kg, airspeed_command(c, att, x), x.v_m_s
+    mass, v0, v = c.mass_kg, airspeed_command(c, att, x, fr.lift_n), x.v_m_s
     v_safe = v if v > _V_MIN else _V_MIN
     vdot = (fr.thrust_prev_n * fr.cos_alpha - fr.drag_n) / mass - gr * math.sin(x.gamma_rad)
     vdot_dem = clip(g.spd_k * (v0 - v), -g.vacc, g.vacc)
