@@ -7,9 +7,12 @@ margin, a 0.5 m grid from 1 to 20 m, 300 s flights (180 s of hold).
         [--headings 180 135 90 45 0] [--modes mean clearance] [--jobs 2]
         [--out docs/honest-seas/safe]
 
-Each entry is written to OUT/LAW-LLEVEL-hHEADING-MODE.json as soon as it is found (an entry
-already there is read, not flown again: a rerun continues), then the table is printed.
-Headings where the airframe cannot make headway are listed as refused.
+Each entry is written to OUT/LAW-LLEVEL-hHEADING-MODE.json as soon as it is found, then the
+table is printed. An entry already there is read, not flown again (a rerun continues), if it
+was found for the configuration flown now (its ``config``: the campaign's flight key, which
+covers the law's parameters as resolved). One found before a change of the law is searched
+again, its old answer first (``lowest_safe_height``'s hint: two trials when the change left
+it as it was). Headings where the airframe cannot make headway are listed as refused.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from typing import Any
 
 from autopilot.params import HEIGHT_MODES
 from autopilot.reference import PaperScenario
+from gcs_tools.experiments.campaign_spec import flight_key
 from gcs_tools.experiments.safe_height import HeightTrial, lowest_safe_height
 from gcs_tools.flight import FlightSpec
 
@@ -34,13 +38,25 @@ DURATION_S = 300.0
 TOP_M = 20.0
 
 
-def entry(law: str, level: int, heading: float, mode: str, pool: ProcessPoolExecutor,
-          jobs: int) -> dict[str, Any]:
-    """One search, as the JSON ``gcs safe-height --json`` writes (plus the cell's keys)."""
-    spec = FlightSpec(controller=law, preset="realistic", sea_level=level, encounter="head",
+def cell_spec(law: str, level: int, heading: float, mode: str) -> FlightSpec:
+    """The flight a cell's search starts from (seed and height set per trial)."""
+    return FlightSpec(controller=law, preset="realistic", sea_level=level, encounter="head",
                       honest=(("heading_deg", heading),),
                       params=(("HGT_MODE", float(HEIGHT_MODES.index(mode))),),
                       scenario=PaperScenario(duration_s=DURATION_S))
+
+
+def config(spec: FlightSpec) -> str:
+    """What an entry was found for: the campaign's key of the cell's flight (a digest of the
+    spec and of the law's parameters as resolved)."""
+    return flight_key(spec, "safe-height")
+
+
+def entry(law: str, level: int, heading: float, mode: str, pool: ProcessPoolExecutor,
+          jobs: int, hint_m: float | None = None) -> dict[str, Any]:
+    """One search, as the JSON ``gcs safe-height --json`` writes (plus the cell's keys);
+    ``hint_m`` an old answer to try first."""
+    spec = cell_spec(law, level, heading, mode)
     cell = {"law": law, "level": level, "heading_deg": heading, "height_mode": mode,
             "flights": FLIGHTS, "margin_m": MARGIN_M, "duration_s": DURATION_S}
     try:
@@ -49,10 +65,17 @@ def entry(law: str, level: int, heading: float, mode: str, pool: ProcessPoolExec
         return cell | {"refused": str(exc), "lowest_m": None, "trials": []}
     t0 = time.monotonic()
     result = lowest_safe_height(spec, list(range(FLIGHTS)), 1.0, TOP_M, 0.5, MARGIN_M, pool,
-                                jobs)
-    return cell | {"key": spec.key(), "lowest_m": result.lowest_m,
-                   "wall_s": time.monotonic() - t0,
+                                jobs, hint_m=hint_m)
+    return cell | {"key": spec.key(), "config": config(spec), "lowest_m": result.lowest_m,
+                   "hint_m": hint_m, "wall_s": time.monotonic() - t0,
                    "trials": [t.__dict__ for t in result.trials]}
+
+
+def current(e: dict[str, Any], law: str, level: int, heading: float, mode: str) -> bool:
+    """Whether a stored entry holds for the configuration flown now (a refusal always does:
+    no headway does not depend on the law)."""
+    return bool(e.get("refused")) or e.get("config") == config(
+        cell_spec(law, level, heading, mode))
 
 
 def setter(e: dict[str, Any]) -> str:
@@ -89,10 +112,18 @@ def main(argv: list[str] | None = None) -> int:
     with ProcessPoolExecutor(a.jobs) as pool:
         for i, (law, level, heading, mode) in enumerate(cells, 1):
             path = a.out / f"{law}-L{level}-h{heading:.0f}-{mode}.json"
-            if path.exists():
-                e = json.loads(path.read_text())
+            old = json.loads(path.read_text()) if path.exists() else None
+            if old is not None and current(old, law, level, heading, mode):
+                e = old
             else:
-                e = entry(law, level, heading, mode, pool, a.jobs)
+                if old is not None:
+                    print(f"[{i}/{len(cells)}] {law} L{level} heading {heading:.0f} {mode}: "
+                          f"found for another configuration ({old['lowest_m']} m); searching "
+                          "again from it", file=sys.stderr, flush=True)
+                hint = None if old is None else old["lowest_m"]
+                e = entry(law, level, heading, mode, pool, a.jobs, hint)
+                if old is not None:
+                    e["before_m"] = old["lowest_m"]
                 path.write_text(json.dumps(e, indent=1, default=str))
             rows.append(e)
             print(f"[{i}/{len(cells)}] {law} L{level} heading {heading:.0f} {mode}: "

@@ -43,6 +43,35 @@ def test_bisection_finds_the_lowest_grid_height(monkeypatch: pytest.MonkeyPatch)
             assert sum(h == t.height_m for h, _ in calls) == t.flights < 59
 
 
+@pytest.mark.parametrize(("hint_m", "trials"), [(4.5, 2), (4.0, None), (6.0, None),
+                                                 (1.0, None), (20.0, None), (30.0, None)])
+def test_a_hint_gives_the_bisections_answer(monkeypatch: pytest.MonkeyPatch, hint_m: float,
+                                            trials: int | None) -> None:
+    """A previous answer as the hint: the same lowest height and setting flight as the plain
+    bisection, from wherever the hint is; two trials when the hint is right."""
+    _fake(monkeypatch, [])
+    r = sh.lowest_safe_height(FlightSpec(), list(range(59)), low_m=1.0, top_m=20.0,
+                              step_m=0.5, margin_m=1.0, hint_m=hint_m)
+    assert r.lowest_m == 4.5
+    s = r.setting
+    assert s is not None and (s.height_m, s.worst_seed) == (4.0, 1)
+    if trials is not None:
+        assert len(r.trials) == trials
+    assert len(r.trials) <= math.ceil(math.log2(39)) + 3
+    heights = [t.height_m for t in r.trials]
+    assert len(set(heights)) == len(heights)  # no height flown twice
+
+
+def test_a_hint_with_nothing_safe(monkeypatch: pytest.MonkeyPatch) -> None:
+    _fake(monkeypatch, [])
+    for hint_m in (3.5, 2.0):
+        r = sh.lowest_safe_height(FlightSpec(), list(range(10)), low_m=1.0, top_m=3.5,
+                                  margin_m=1.0, hint_m=hint_m)
+        assert r.lowest_m is None and r.setting is None
+        assert [t.passed for t in r.trials] == [False] * len(r.trials)
+        assert r.trials[-1].height_m == 3.5  # the top was flown and failed
+
+
 def test_nothing_safe_below_the_top(monkeypatch: pytest.MonkeyPatch) -> None:
     _fake(monkeypatch, [])
     r = sh.lowest_safe_height(FlightSpec(), list(range(10)), low_m=1.0, top_m=3.5,
@@ -83,3 +112,43 @@ def test_the_command_end_to_end(tmp_path: Path) -> None:
     bad = subprocess.run([sys.executable, "-m", "gcs_tools", "safe-height", "--flights", "0"],
                          capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "error" in bad.stderr
+
+
+def test_the_table_searches_a_stale_entry_again_from_its_answer(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """scripts/safe_height_table.py: an entry found for another configuration of the law is
+    searched again with its old answer as the hint; one found for this configuration is read;
+    a refusal (no headway) is read whatever the configuration."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+    try:
+        import safe_height_table as table
+    finally:
+        sys.path.pop(0)
+    hints: list[float | None] = []
+
+    def search(spec: FlightSpec, seeds: list[int], *args: object,
+               hint_m: float | None = None) -> sh.SafeHeight:
+        hints.append(hint_m)
+        return sh.SafeHeight(4.5, [sh.HeightTrial(4.5, True, 59, 3, 1.2, "completed"),
+                                   sh.HeightTrial(4.0, False, 5, 4, 0.8, "completed")])
+    monkeypatch.setattr(table, "lowest_safe_height", search)
+    argv = ["--laws", "ndoab-lift", "--levels", "4", "--headings", "180", "--modes", "mean",
+            "--jobs", "1", "--out", str(tmp_path)]
+    path = tmp_path / "ndoab-lift-L4-h180-mean.json"
+    path.write_text(json.dumps({"law": "ndoab-lift", "level": 4, "heading_deg": 180.0,
+                                "height_mode": "mean", "lowest_m": 5.0, "trials": []}))
+    assert table.main(argv) == 0
+    e = json.loads(path.read_text())
+    assert hints == [5.0] and e["lowest_m"] == 4.5 and e["before_m"] == 5.0
+    assert e["config"] == table.config(table.cell_spec("ndoab-lift", 4, 180.0, "mean"))
+    assert "| ndoab-lift | mean | 4 | 180 | 4.5 | 4 m: seed 4 came to 0.80 m |" in (
+        capsys.readouterr().out)
+    assert table.main(argv) == 0 and hints == [5.0]  # current: read, not flown
+    path.write_text(json.dumps(e | {"config": "another"}))
+    assert table.main(argv) == 0 and hints == [5.0, 4.5]
+    refused = tmp_path / "ndoab-lift-L4-h0-mean.json"
+    refused.write_text(json.dumps({"law": "ndoab-lift", "level": 4, "heading_deg": 0.0,
+                                   "height_mode": "mean", "refused": "no headway",
+                                   "lowest_m": None, "trials": []}))
+    assert table.main([*argv[:5], "0", *argv[6:]]) == 0 and hints == [5.0, 4.5]

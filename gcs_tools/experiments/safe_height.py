@@ -101,8 +101,15 @@ def trial(base: FlightSpec, height_m: float, seeds: list[int], margin_m: float,
 def lowest_safe_height(base: FlightSpec, seeds: list[int], low_m: float = 1.0,
                        top_m: float = 40.0, step_m: float = 0.5, margin_m: float = 1.0,
                        pool: Executor | None = None, jobs: int = 1,
-                       progress: Callable[[HeightTrial], Any] | None = None) -> SafeHeight:
-    """Bisection on the grid ``low_m, low_m + step_m, ... <= top_m`` (see module doc)."""
+                       progress: Callable[[HeightTrial], Any] | None = None,
+                       hint_m: float | None = None) -> SafeHeight:
+    """Bisection on the grid ``low_m, low_m + step_m, ... <= top_m`` (see module doc).
+
+    ``hint_m``, a previous answer (the same cell before a change of the law): its grid height
+    and the one below are flown first. If the first passes and the second fails, that is the
+    answer, for two trials instead of the ~6 of a bisection; otherwise the bisection goes on
+    from the bounds they set. Either way the answer is the bisection's, the flights' worst
+    clearance falling with the hold height."""
     grid = [low_m + i * step_m for i in range(int(round((top_m - low_m) / step_m)) + 1)]
     result = SafeHeight(None)
 
@@ -114,7 +121,18 @@ def lowest_safe_height(base: FlightSpec, seeds: list[int], low_m: float = 1.0,
         return t.passed
 
     lo, hi = -1, len(grid) - 1  # grid[lo] fails (-1: below the grid), grid[hi] passes?
-    if not run(hi):
+    hi_passed = False
+    if hint_m is not None:
+        k = min(range(len(grid)), key=lambda i: abs(grid[i] - hint_m))
+        if run(k):
+            hi, hi_passed = k, True
+            if k > 0 and run(k - 1):
+                hi = k - 1
+            else:
+                lo = k - 1
+        else:
+            lo = k
+    if not hi_passed and (lo >= hi or not run(hi)):
         return result
     while hi - lo > 1:
         mid = (lo + hi) // 2
