@@ -118,6 +118,18 @@ for _law, _k in (("ndoab", 6.0), ("bs", 6.0), ("pid", 10.0), ("smc", 6.0), ("ndi
 GUST_FLOOR: dict[str, float] = {"SPD_GUST_K": 5.0, "SPD_GUST_S0": 3.0, "SPD_GUST_VS": 18.0}
 for _law in ("ndoab-lift", "bs-lift", "pid-lift", "tecs", "ndoab-preview"):
     HONEST_GAINS[_law] = HONEST_GAINS[_law] | GUST_FLOOR
+# The lift-margin floor (docs/paper-notes.md 45-46): V_cmd x sqrt(r / 1.1) while the measured
+# lift ratio r is above 1.1. Chosen on seeds 1032-1063 (clearance mode, every level and
+# heading, these four laws): 2 flights below H_MIN with it, 20 without (18 of them seed
+# 1048's airframe, 27 % short of lift); follow mode, seeds 1000-1015: cell medians within
+# 0.027 m. Then checked on the study's seeds 0-31, which it was not chosen on (clearance mode,
+# 2,432 flights): 703 flights changed (325 up, 272 down by more than 0.01 m, -3.4 to +3.9 m),
+# the lowest clearance of no law and level came down, of 7 of the 16 it went up (0.12-0.91
+# m), no flight below H_MIN was added or removed. Not ndoab-preview (its own study,
+# docs/preview.md, was not flown with it)
+LIFT_FLOOR: dict[str, float] = {"SPD_LIFT_ON": 1.0}
+for _law in ("ndoab-lift", "bs-lift", "pid-lift", "tecs"):
+    HONEST_GAINS[_law] = HONEST_GAINS[_law] | LIFT_FLOOR
 """Law -> parameter -> value, for the honest plant."""
 
 
