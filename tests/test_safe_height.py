@@ -43,7 +43,7 @@ def test_bisection_finds_the_lowest_grid_height(monkeypatch: pytest.MonkeyPatch)
             assert sum(h == t.height_m for h, _ in calls) == t.flights < 59
 
 
-@pytest.mark.parametrize(("hint_m", "trials"), [(4.5, 2), (4.0, None), (6.0, None),
+@pytest.mark.parametrize(("hint_m", "trials"), [(4.5, 2), (4.0, 2), (5.0, None), (6.0, None),
                                                  (1.0, None), (20.0, None), (30.0, None)])
 def test_a_hint_gives_the_bisections_answer(monkeypatch: pytest.MonkeyPatch, hint_m: float,
                                             trials: int | None) -> None:

@@ -106,10 +106,11 @@ def lowest_safe_height(base: FlightSpec, seeds: list[int], low_m: float = 1.0,
     """Bisection on the grid ``low_m, low_m + step_m, ... <= top_m`` (see module doc).
 
     ``hint_m``, a previous answer (the same cell before a change of the law): its grid height
-    and the one below are flown first. If the first passes and the second fails, that is the
-    answer, for two trials instead of the ~6 of a bisection; otherwise the bisection goes on
-    from the bounds they set. Either way the answer is the bisection's, the flights' worst
-    clearance falling with the hold height."""
+    is flown first, then the one below if it passed, the one above if not. If they bracket
+    the answer (one passes, the step below it fails) that is it, for two trials instead of
+    the ~6 of a bisection; otherwise the bisection goes on from the bounds they set. Either
+    way the answer is the bisection's, the flights' worst clearance falling with the hold
+    height."""
     grid = [low_m + i * step_m for i in range(int(round((top_m - low_m) / step_m)) + 1)]
     result = SafeHeight(None)
 
@@ -132,6 +133,11 @@ def lowest_safe_height(base: FlightSpec, seeds: list[int], low_m: float = 1.0,
                 lo = k - 1
         else:
             lo = k
+            if k + 1 < len(grid):
+                if run(k + 1):
+                    hi, hi_passed = k + 1, True
+                else:
+                    lo = k + 1
     if not hi_passed and (lo >= hi or not run(hi)):
         return result
     while hi - lo > 1:
