@@ -52,11 +52,10 @@ def config(spec: FlightSpec) -> str:
     return flight_key(spec, "safe-height")
 
 
-def entry(law: str, level: int, heading: float, mode: str, pool: ProcessPoolExecutor,
-          jobs: int, hint_m: float | None = None) -> dict[str, Any]:
-    """One search, as the JSON ``gcs safe-height --json`` writes (plus the cell's keys);
-    ``hint_m`` an old answer to try first."""
-    spec = cell_spec(law, level, heading, mode)
+def entry(spec: FlightSpec, law: str, level: int, heading: float, mode: str,
+          pool: ProcessPoolExecutor, jobs: int, hint_m: float | None = None) -> dict[str, Any]:
+    """One search from the cell's flight ``spec``, as the JSON ``gcs safe-height --json``
+    writes (plus the cell's keys); ``hint_m`` an old answer to try first."""
     cell = {"law": law, "level": level, "heading_deg": heading, "height_mode": mode,
             "flights": FLIGHTS, "margin_m": MARGIN_M, "duration_s": DURATION_S}
     try:
@@ -67,15 +66,8 @@ def entry(law: str, level: int, heading: float, mode: str, pool: ProcessPoolExec
     result = lowest_safe_height(spec, list(range(FLIGHTS)), 1.0, TOP_M, 0.5, MARGIN_M, pool,
                                 jobs, hint_m=hint_m)
     return cell | {"key": spec.key(), "config": config(spec), "lowest_m": result.lowest_m,
-                   "hint_m": hint_m, "wall_s": time.monotonic() - t0,
+                   "wall_s": time.monotonic() - t0,
                    "trials": [t.__dict__ for t in result.trials]}
-
-
-def current(e: dict[str, Any], law: str, level: int, heading: float, mode: str) -> bool:
-    """Whether a stored entry holds for the configuration flown now (a refusal always does:
-    no headway does not depend on the law)."""
-    return bool(e.get("refused")) or e.get("config") == config(
-        cell_spec(law, level, heading, mode))
 
 
 def setter(e: dict[str, Any]) -> str:
@@ -112,18 +104,21 @@ def main(argv: list[str] | None = None) -> int:
     with ProcessPoolExecutor(a.jobs) as pool:
         for i, (law, level, heading, mode) in enumerate(cells, 1):
             path = a.out / f"{law}-L{level}-h{heading:.0f}-{mode}.json"
+            spec = cell_spec(law, level, heading, mode)
             old = json.loads(path.read_text()) if path.exists() else None
-            if old is not None and current(old, law, level, heading, mode):
+            # a stored entry holds if found for this configuration; a refusal always does
+            # (no headway does not depend on the law)
+            if old is not None and (old.get("refused") or old.get("config") == config(spec)):
                 e = old
+            elif old is None:
+                e = entry(spec, law, level, heading, mode, pool, a.jobs)
+                path.write_text(json.dumps(e, indent=1, default=str))
             else:
-                if old is not None:
-                    print(f"[{i}/{len(cells)}] {law} L{level} heading {heading:.0f} {mode}: "
-                          f"found for another configuration ({old['lowest_m']} m); searching "
-                          "again from it", file=sys.stderr, flush=True)
-                hint = None if old is None else old["lowest_m"]
-                e = entry(law, level, heading, mode, pool, a.jobs, hint)
-                if old is not None:
-                    e["before_m"] = old["lowest_m"]
+                print(f"[{i}/{len(cells)}] {law} L{level} heading {heading:.0f} {mode}: "
+                      f"found for another configuration ({old['lowest_m']} m); searching "
+                      "again from it", file=sys.stderr, flush=True)
+                e = entry(spec, law, level, heading, mode, pool, a.jobs, old["lowest_m"])
+                e["before_m"] = old["lowest_m"]
                 path.write_text(json.dumps(e, indent=1, default=str))
             rows.append(e)
             print(f"[{i}/{len(cells)}] {law} L{level} heading {heading:.0f} {mode}: "

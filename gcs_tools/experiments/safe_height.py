@@ -114,38 +114,33 @@ def lowest_safe_height(base: FlightSpec, seeds: list[int], low_m: float = 1.0,
     grid = [low_m + i * step_m for i in range(int(round((top_m - low_m) / step_m)) + 1)]
     result = SafeHeight(None)
 
-    def run(i: int) -> bool:
+    lo: int = -1  # the highest grid index known to fail (-1: below the grid)
+    hi: int | None = None  # the lowest known to pass
+
+    def probe(i: int) -> None:
+        nonlocal lo, hi
         t = trial(base, grid[i], seeds, margin_m, pool, jobs)
         result.trials.append(t)
         if progress is not None:
             progress(t)
-        return t.passed
+        if t.passed:
+            hi = i
+        else:
+            lo = i
 
-    lo, hi = -1, len(grid) - 1  # grid[lo] fails (-1: below the grid), grid[hi] passes?
-    hi_passed = False
+    top = len(grid) - 1
     if hint_m is not None:
         k = min(range(len(grid)), key=lambda i: abs(grid[i] - hint_m))
-        if run(k):
-            hi, hi_passed = k, True
-            if k > 0 and run(k - 1):
-                hi = k - 1
-            else:
-                lo = k - 1
-        else:
-            lo = k
-            if k + 1 < len(grid):
-                if run(k + 1):
-                    hi, hi_passed = k + 1, True
-                else:
-                    lo = k + 1
-    if not hi_passed and (lo >= hi or not run(hi)):
+        probe(k)
+        neighbour = k - 1 if hi == k else k + 1
+        if 0 <= neighbour <= top:
+            probe(neighbour)
+    if hi is None and lo < top:
+        probe(top)
+    if hi is None:
         return result
     while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if run(mid):
-            hi = mid
-        else:
-            lo = mid
+        probe((lo + hi) // 2)
     result.lowest_m = grid[hi]
     return result
 
