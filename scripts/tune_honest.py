@@ -17,8 +17,11 @@ of hold) of
 - plus 0.5 x the fraction of time the elevator command sits at its limit.
 
 The K best gain sets of the search (``--validate K``, 5) are flown again on validation seeds
-2000-2005 over the same cells, and the best there is the one chosen (``chosen`` in the JSON;
-``--validate-only`` does this for a search already in ``--json``).
+2000-2005 over the same cells, beside the law's honest set as it is (``current`` in the JSON:
+the values ``gcs_tools.flight.honest_gains`` gives the tuned parameters), and the best there
+is the one chosen (``chosen``; the current set on a tie): a search's set replaces the current
+one only if it is better on seeds neither was chosen on. ``--validate-only`` does this for a
+search already in ``--json``.
 
 The study's seeds are 0-31 (docs/honest-seas.md): the tuning seeds start at 1000. The start
 is the law's current defaults; every evaluation, the best gains and the cost of the defaults
@@ -43,6 +46,7 @@ from scipy.optimize import differential_evolution, minimize
 from autopilot.params import BY_NAME
 from autopilot.reference import PaperScenario
 from gcs_tools.flight import FlightSpec, fly
+from gcs_tools.flight.honest_gains import HONEST_GAINS
 
 CELLS: tuple[tuple[int, float], ...] = (
     (5, 180.0), (5, 135.0), (5, 90.0), (5, 45.0), (5, 0.0), (6, 180.0), (6, 90.0), (6, 0.0),
@@ -83,19 +87,34 @@ def _one(args: tuple[str, dict[str, float], int, float, int]) -> dict[str, Any]:
     return flight_cost(*args)
 
 
-def validate(law: str, history: list[dict[str, Any]], top: int, jobs: int
-             ) -> list[dict[str, Any]]:
-    """The ``top`` distinct gain sets of ``history`` by tuning cost, each flown on
-    :data:`VALIDATION_SEEDS` over :data:`CELLS`: [{gains, cost, validation_cost}], the best
-    validation cost first."""
+def incumbent(law: str, gains: list[str], jobs: int) -> dict[str, Any] | None:
+    """The law's honest set as it is (``HONEST_GAINS``, the tuned parameters it sets; None if
+    it sets none of them) and its cost on the tuning flights: the set a search must beat."""
+    current = HONEST_GAINS.get(law, {})
+    if not any(g in current for g in gains):
+        return None
+    values = {g: current.get(g, BY_NAME[g].default) for g in gains}
+    with ProcessPoolExecutor(jobs) as pool:
+        flights = list(pool.map(_one, [(law, values, lvl, mu, s) for lvl, mu in CELLS
+                                       for s in TUNING_SEEDS]))
+    return {"gains": values, "cost": float(np.mean([f["cost"] for f in flights])),
+            "incumbent": True}
+
+
+def validate(law: str, history: list[dict[str, Any]], top: int, jobs: int,
+             current: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """The ``top`` distinct gain sets of ``history`` by tuning cost, and the ``current`` set
+    (:func:`incumbent`) if given, each flown on :data:`VALIDATION_SEEDS` over :data:`CELLS`:
+    [{gains, cost, validation_cost, ...}], the best validation cost first (the current set
+    stays chosen unless a search's set beats it there)."""
     seen: set[tuple[float, ...]] = set()
-    cands = []
+    cands = [] if current is None else [current]
     for h in sorted(history, key=lambda h: h["cost"]):
         key = tuple(round(v, 12) for v in h["gains"].values())
         if key not in seen:
             seen.add(key)
             cands.append(h)
-        if len(cands) == top:
+        if len(cands) == top + (current is not None):
             break
     out = []
     with ProcessPoolExecutor(jobs) as pool:
@@ -104,12 +123,14 @@ def validate(law: str, history: list[dict[str, Any]], top: int, jobs: int
                                            for s in VALIDATION_SEEDS]))
             vc = float(np.mean([f["cost"] for f in flights]))
             done = sum(f["outcome"] == "completed" for f in flights)
-            print(f"validation: cost {vc:.3f} ({done}/{len(flights)} completed; tuning cost "
+            label = "current set" if h.get("incumbent") else "validation"
+            print(f"{label}: cost {vc:.3f} ({done}/{len(flights)} completed; tuning cost "
                   f"{h['cost']:.3f}) " + " ".join(f"{g}={v:.4g}" for g, v in h["gains"].items()),
                   flush=True)
             out.append({"gains": h["gains"], "cost": h["cost"], "validation_cost": vc,
-                        "validation_completed": done, "validation_flights": len(flights)})
-    return sorted(out, key=lambda c: c["validation_cost"])
+                        "validation_completed": done, "validation_flights": len(flights),
+                        "incumbent": bool(h.get("incumbent"))})
+    return sorted(out, key=lambda c: (c["validation_cost"], not c["incumbent"]))
 
 
 def main() -> None:
@@ -134,8 +155,10 @@ def main() -> None:
         if args.json is None or not args.json.exists():
             sys.exit("tune_honest: --validate-only needs the --json of a search")
         done = json.loads(args.json.read_text())
+        gains = list(done["history"][0]["gains"])
+        done["current"] = incumbent(done["law"], gains, args.jobs)
         done["validation"] = validate(done["law"], done["history"], max(1, args.validate),
-                                      args.jobs)
+                                      args.jobs, done["current"])
         done["chosen"] = done["validation"][0]
         args.json.write_text(json.dumps(done, indent=1, default=str))
         print("chosen: " + " ".join(f"{g}={v:.4g}" for g, v in done["chosen"]["gains"].items()))
@@ -191,7 +214,9 @@ def main() -> None:
               f"rmse {f['rmse_m']:.3f} m, level flight {f['level_flight_rmse_m']:.3f} m, "
               f"elevator at its limit {100 * f['elevator_at_limit']:.0f} %")
     if args.validate > 0:
-        out["validation"] = validate(args.law, history, args.validate, args.jobs)
+        out["current"] = incumbent(args.law, args.gains, args.jobs)
+        out["validation"] = validate(args.law, history, args.validate, args.jobs,
+                                     out["current"])
         out["chosen"] = out["validation"][0]
         print("chosen: " + " ".join(f"{g}={v:.4g}" for g, v in out["chosen"]["gains"].items()))
     if args.json is not None:
