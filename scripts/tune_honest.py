@@ -87,12 +87,10 @@ def _one(args: tuple[str, dict[str, float], int, float, int]) -> dict[str, Any]:
     return flight_cost(*args)
 
 
-def incumbent(law: str, gains: list[str], jobs: int) -> dict[str, Any] | None:
-    """The law's honest set as it is (``HONEST_GAINS``, the tuned parameters it sets; None if
-    it sets none of them) and its cost on the tuning flights: the set a search must beat."""
+def incumbent(law: str, gains: list[str], jobs: int) -> dict[str, Any]:
+    """The values the law flies now on the honest plant (``HONEST_GAINS``, else the
+    parameters' defaults) and their cost on the tuning flights: the set a search must beat."""
     current = HONEST_GAINS.get(law, {})
-    if not any(g in current for g in gains):
-        return None
     values = {g: current.get(g, BY_NAME[g].default) for g in gains}
     with ProcessPoolExecutor(jobs) as pool:
         flights = list(pool.map(_one, [(law, values, lvl, mu, s) for lvl, mu in CELLS
