@@ -188,7 +188,10 @@ def main() -> None:
     try:
         if args.method == "de":
             popsize = 5
-            gens = max(1, args.evals // (popsize * len(x0)) - 1)
+            # init="sobol" rounds the population up to a power of two (scipy's doc): the
+            # budget's generations are counted on that population
+            population = 2 ** math.ceil(math.log2(popsize * len(x0)))
+            gens = max(1, args.evals // population - 1)
             res = differential_evolution(cost, list(zip(lo, hi, strict=True)), x0=x0,
                                          popsize=popsize, maxiter=gens, polish=False,
                                          seed=args.seed, tol=1e-3, init="sobol")
