@@ -36,7 +36,7 @@ import json
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Executor, ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -87,38 +87,42 @@ def _one(args: tuple[str, dict[str, float], int, float, int]) -> dict[str, Any]:
     return flight_cost(*args)
 
 
+def fly_set(pool: Executor, law: str, gains: dict[str, float], seeds: tuple[int, ...]
+            ) -> list[dict[str, Any]]:
+    """The gain set's flights over :data:`CELLS` at ``seeds`` (:func:`flight_cost`)."""
+    return list(pool.map(_one, [(law, gains, lvl, mu, s) for lvl, mu in CELLS for s in seeds]))
+
+
 def incumbent(law: str, gains: list[str], jobs: int) -> dict[str, Any]:
     """The values the law flies now on the honest plant (``HONEST_GAINS``, else the
     parameters' defaults) and their cost on the tuning flights: the set a search must beat."""
     current = HONEST_GAINS.get(law, {})
     values = {g: current.get(g, BY_NAME[g].default) for g in gains}
     with ProcessPoolExecutor(jobs) as pool:
-        flights = list(pool.map(_one, [(law, values, lvl, mu, s) for lvl, mu in CELLS
-                                       for s in TUNING_SEEDS]))
+        flights = fly_set(pool, law, values, TUNING_SEEDS)
     return {"gains": values, "cost": float(np.mean([f["cost"] for f in flights])),
             "incumbent": True}
 
 
 def validate(law: str, history: list[dict[str, Any]], top: int, jobs: int,
-             current: dict[str, Any] | None = None) -> list[dict[str, Any]]:
-    """The ``top`` distinct gain sets of ``history`` by tuning cost, and the ``current`` set
-    (:func:`incumbent`) if given, each flown on :data:`VALIDATION_SEEDS` over :data:`CELLS`:
+             current: dict[str, Any]) -> list[dict[str, Any]]:
+    """The ``current`` set (:func:`incumbent`) and the ``top`` distinct gain sets of
+    ``history`` by tuning cost, each flown on :data:`VALIDATION_SEEDS` over :data:`CELLS`:
     [{gains, cost, validation_cost, ...}], the best validation cost first (the current set
     stays chosen unless a search's set beats it there)."""
     seen: set[tuple[float, ...]] = set()
-    cands = [] if current is None else [current]
+    cands = [current]
     for h in sorted(history, key=lambda h: h["cost"]):
         key = tuple(round(v, 12) for v in h["gains"].values())
         if key not in seen:
             seen.add(key)
             cands.append(h)
-        if len(cands) == top + (current is not None):
+        if len(cands) == top + 1:
             break
     out = []
     with ProcessPoolExecutor(jobs) as pool:
         for h in cands:
-            flights = list(pool.map(_one, [(law, h["gains"], lvl, mu, s) for lvl, mu in CELLS
-                                           for s in VALIDATION_SEEDS]))
+            flights = fly_set(pool, law, h["gains"], VALIDATION_SEEDS)
             vc = float(np.mean([f["cost"] for f in flights]))
             done = sum(f["outcome"] == "completed" for f in flights)
             label = "current set" if h.get("incumbent") else "validation"
@@ -175,8 +179,7 @@ def main() -> None:
     def cost(x: np.ndarray) -> float:
         xc = np.clip(x, lo, hi)
         gains = {g: float(np.exp(v)) for g, v in zip(args.gains, xc, strict=True)}
-        jobs = [(args.law, gains, lvl, mu, s) for lvl, mu in CELLS for s in TUNING_SEEDS]
-        flights = list(pool.map(_one, jobs))
+        flights = fly_set(pool, args.law, gains, TUNING_SEEDS)
         c = float(np.mean([f["cost"] for f in flights])) + float(np.sum((x - xc) ** 2))
         history.append({"gains": gains, "cost": c, "flights": flights})
         best = min(h["cost"] for h in history)
