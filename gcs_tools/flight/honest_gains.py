@@ -59,11 +59,19 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # weight 1 came below H_MIN in every cell; AP_TECS's underspeed protection (pitch for
     # speed only below 0.9 TASmin at full thrust) was tried with TASmin 21-23 m/s: at 15 m it
     # trades the height into the sea (level 6: 10-19 of 24 completed, the rest impacts).
-    # HGT_CLR_K 2: with this set the smallest of 1.25 / 1.5 / 2 / 2.5 / 3 by the rule above
-    # (level 6 lowest 5.60 m; 1.5: 3.38 m; docs/results/hgt-clr-k/honest-plant-tecs.json)
-    "tecs": {"TECS_TCONST": 0.2738, "TECS_PTCH_DAMP": 2.276, "TECS_THR_DAMP": 0.6414,
-             "ATT_A2": 8.064, "ATT_A4": 2.572, "ATT_FILT_W": 4.5, "HGT_FOLLOW_K": 0.9486,
-             "TECS_SPDWGHT": 0.0, "HGT_CLR_K": 2.0},
+    # HGT_CLR_K 1.5: with the second search's set the smallest of 1.25 / 1.5 / 1.75 / 2 /
+    # 2.5 / 3 by the rule above (lowest 5.68 / 6.16 / 7.28 m at levels 4 / 5 / 6; 1.25:
+    # 5.22 m at level 4; docs/results/hgt-clr-k/honest-plant-tecs-round2.json). The first
+    # set needed 2 (1.5: 3.38 m; honest-plant-tecs.json)
+    # The seven tuned gains: the second search (docs/paper-notes.md 48-49; docs/results/
+    # tuning/tecs-round2.json), flown on the structure above (weight 0, the protection and
+    # both floors). On the validation seeds 2000-2005 its cost is 1.523 against the first
+    # set's 1.913 (both 63 of 66 completed; median RMSE 0.60 x the level-flight baseline
+    # against 1.06 x). The first set: TECS_TCONST 0.2738, TECS_PTCH_DAMP 2.276,
+    # TECS_THR_DAMP 0.6414, ATT_A2 8.064, ATT_A4 2.572, ATT_FILT_W 4.5, HGT_FOLLOW_K 0.9486
+    "tecs": {"TECS_TCONST": 0.3463, "TECS_PTCH_DAMP": 0.8331, "TECS_THR_DAMP": 0.4981,
+             "ATT_A2": 2.899, "ATT_A4": 11.20, "ATT_FILT_W": 10.33, "HGT_FOLLOW_K": 0.8977,
+             "TECS_SPDWGHT": 0.0, "HGT_CLR_K": 1.5},
 }
 # ndoab-preview (issue 23): scripts/tune_preview.py, three rounds (docs/results/tuning/
 # ndoab-preview-round*.json; docs/preview.md): level 5, headings 180 and 0, seeds 1000-1001
