@@ -5,8 +5,9 @@ parameter rows, their family class and their compiled frame.
 These laws make height with the wing (pitch, hence angle of attack, hence lift) and hold
 airspeed with thrust. Each law's step reads the frame (:func:`attitude_frame`: the model at
 the measured state), computes its pitch demand ``theta_c`` and its thrust (the airspeed loop
-:func:`speed_hold`, or its own) and ends with :func:`attitude_finish`: the second-order
-command filter (:func:`command_filter`: theta_f and its two derivatives), the pitch law of
+:func:`speed_hold`, or its own) and ends with :func:`attitude_finish`: the pitch limit
+(``theta_c`` no higher than ATT_PMAX; 90 deg, off, by default), the second-order command
+filter (:func:`command_filter`: theta_f and its two derivatives), the pitch law of
 Eq. 13 tracking theta_f, saturation and the debug record (theta_d = theta_f; extra:
 theta_c, theta_f, V_cmd - V, then the law's own values from ``out.extra[3]`` on).
 
@@ -57,6 +58,9 @@ ATTITUDE_PARAMS: tuple[Param, ...] = (
        "Lowest commanded angle of attack (envelope, seaskim.envelope)"),
     _P("ATT_AMAX", "deg", 1.0, 15.0, round(math.degrees(_ENV.alpha_max_rad), 9),
        "Highest commanded angle of attack (envelope, seaskim.envelope)"),
+    _P("ATT_PMAX", "deg", 5.0, 90.0, 90.0,
+       "Highest pitch attitude commanded (90: off; ArduPlane's PTCH_LIM_MAX_DEG, 20 by "
+       "default)"),
     _P("SPD_KV", "1/s", 0.0, 20.0, 1.0, "Airspeed loop proportional gain kV (thrust)"),
     _P("SPD_KI", "1/s^2", 0.0, 20.0, 0.2, "Airspeed loop integral gain kI (thrust)"),
     _P("SPD_IMAX", "m", 0.0, 1000.0, 50.0, "Airspeed loop integrator clamp |int(V0 - V) dt|"),
@@ -286,6 +290,8 @@ def attitude_finish(c: Rec, att: Rec, x: Rec, fr: AttitudeFrame, theta_c: float,
                     gain: float, n_own: int, out: Rec) -> None:
     """The command filter, Eq. 13 tracking theta_f with its rates, saturation and the debug
     record (module doc); the law's ``n_own`` values are in ``out.extra[3:]`` already."""
+    if theta_c > c.att.pmax_rad:
+        theta_c = c.att.pmax_rad
     theta_f, thd_f, thdd_f = command_filter(att, theta_c, c.att.filt_w, c.att.filt_z,
                                             x.theta_rad, x.q_rad_s, x.dt_s)
     elevator, e_th, e_2d = pitch_law(fr.f_th, fr.g_th, theta_f, x.theta_rad, x.q_rad_s,

@@ -17,10 +17,14 @@ from sitl_plant.honest import HonestPlant, controller_params
 HONEST_GAINS: dict[str, dict[str, float]] = {
     # HGT_CLR_K: the smallest of 1.25 / 1.5 / 1.75 / 2 whose clearance-mode flights (h_cmd =
     # H_MIN 5 m, levels 4-6, headings 180 / 90 / 0, seeds 1000-1007, 300 s) all kept 0.5 m
-    # above H_MIN (docs/paper-notes.md 35; tecs's below)
+    # above H_MIN (docs/paper-notes.md 35; tecs's below). Chosen again with the sets of 49
+    # (docs/results/hgt-clr-k/honest-plant-lift-laws-49.json, 1.25-3): ndoab-lift 1.75
+    # (1.5: 5.13 m at level 4), bs-lift 1.5 (1.25: 5.29 m; at level 6 seed 1003 stalls at
+    # every k), pid-lift 1.5 (1.25: 5.21 m), tecs 1.5 (1.25: 5.22 m)
     # ATT_AMAX stays the envelope's 12 deg (the tuner's 12.99 flew its 300 s flights, but
     # gusts then carry alpha past the stall limit more often on the study's long ones)
-    # ATT_FILT_W 6 and ATT_AMAX 11 (the tuner's 4.315 and 12) and the NDO gust fade
+    # ATT_FILT_W 6 (until paper-notes 49, which flies the search's 16.34: below) and
+    # ATT_AMAX 11 (the tuner's 4.315 and 12) and the NDO gust fade
     # LIFT_GUST_LO/HI 1.8/2.4 m/s: a hand sweep with the gust floor on, seeds 1000-1011,
     # 708 s (docs/paper-notes.md 41). At level 7 (headings 135 / 90 / 0) with the fade's
     # limit (no NDO feed-forward): ATT_FILT_W 6 and ATT_AMAX 11 completed 34 of 36 flights
@@ -32,21 +36,31 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # headings 180 / 135 / 90 / 0: 1.8-2.4 the lowest median in 6 of the 11 cells and within
     # 0.01 x of the lowest in the rest (level 5 0.72-0.83 x as without the fade; level 6
     # 0.75-0.88 x against 0.80-0.93 x)
-    "ndoab-lift": {"LIFT_K1": 0.5723, "LIFT_K3": 6.249, "ATT_A2": 3.239, "ATT_A4": 16.1,
-                   "ATT_FILT_W": 6.0, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.3686,
+    # The six gains of LIFT_K1 .. HGT_FOLLOW_K: the third search's (docs/results/tuning/
+    # ndoab-lift-round3.json) with the pitch limit and envelope protection below
+    # (docs/paper-notes.md 49); the set before, the first search's with ATT_FILT_W 6:
+    # LIFT_K1 0.5723, LIFT_K3 6.249, ATT_A2 3.239, ATT_A4 16.1, HGT_FOLLOW_K 0.3686
+    "ndoab-lift": {"LIFT_K1": 3.695, "LIFT_K3": 3.358, "ATT_A2": 6.305, "ATT_A4": 4.964,
+                   "ATT_FILT_W": 16.34, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.6565,
                    "HGT_CLR_K": 1.75, "LIFT_GUST_LO": 1.8, "LIFT_GUST_HI": 2.4},
-    # bs-lift: ATT_FILT_W 6 and ATT_AMAX 11 as ndoab-lift's (the tuner's 3.918 and 12), tried
+    # bs-lift: ATT_FILT_W 6 (until 49) and ATT_AMAX 11 as ndoab-lift's (the tuner's 3.918
+    # and 12), tried
     # after ndoab-lift's sweep on the same seeds 1000-1011, 708 s, levels 5-7, headings
     # 180 / 90 / 0: the lower median in 8 of 8 cells (level 6 0.89-0.94 x against
     # 0.95-1.00 x, level 7 0.92 / 0.98 x against 1.00 / 1.05 x), the same 94 of 96
     # completed. pid-lift, tried the same way, was lower in 8 of 8 cells but completed one
     # flight fewer (a level-7 stall), so it keeps its set
-    "bs-lift": {"LIFT_K1": 0.6145, "LIFT_K3": 10.73, "ATT_A2": 11.78, "ATT_A4": 3.022,
-                "ATT_FILT_W": 6.0, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.1675,
-                "HGT_CLR_K": 1.75},
-    "pid-lift": {"PIDL_KP": 0.03032, "PIDL_KI": 0.001275, "PIDL_KD": 0.03112, "ATT_A2": 2.788,
-                 "ATT_A4": 6.607, "ATT_FILT_W": 3.579, "HGT_FOLLOW_K": 0.7675,
-                 "HGT_CLR_K": 2.0},
+    # (paper-notes 49: bs-lift and pid-lift fly their second searches' sets, bs-lift-round2
+    # and pid-lift-round2.json, with the pitch limit and the protection. The sets before:
+    # bs-lift LIFT_K1 0.6145, LIFT_K3 10.73, ATT_A2 11.78, ATT_A4 3.022, ATT_FILT_W 6,
+    # HGT_FOLLOW_K 0.1675; pid-lift PIDL_KP 0.03032, PIDL_KI 0.001275, PIDL_KD 0.03112,
+    # ATT_A2 2.788, ATT_A4 6.607, ATT_FILT_W 3.579, HGT_FOLLOW_K 0.7675)
+    "bs-lift": {"LIFT_K1": 3.202, "LIFT_K3": 3.241, "ATT_A2": 6.199, "ATT_A4": 4.406,
+                "ATT_FILT_W": 19.07, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.6737,
+                "HGT_CLR_K": 1.5},
+    "pid-lift": {"PIDL_KP": 0.08388, "PIDL_KI": 0.008351, "PIDL_KD": 0.05641, "ATT_A2": 6.149,
+                 "ATT_A4": 5.302, "ATT_FILT_W": 13.57, "HGT_FOLLOW_K": 0.6169,
+                 "HGT_CLR_K": 1.5},
     # tecs: TECS_SPDWGHT 0 (height priority: pitch holds the height, thrust the total energy;
     # AP_TECS's own setting without an airspeed sensor, and TECS_LAND_SPDWGT's for the
     # approach) and the envelope protection (FS_ENVL_ENABLE, FS_ASPD_MIN 20 m/s) over the
@@ -67,8 +81,9 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # tuning/tecs-round2.json), flown on the structure above (weight 0, the protection and
     # both floors). On the validation seeds 2000-2005 its cost is 1.523 against the first
     # set's 1.913 (both 63 of 66 completed; median RMSE 0.60 x the level-flight baseline
-    # against 1.06 x). The first set: TECS_TCONST 0.2738, TECS_PTCH_DAMP 2.276,
-    # TECS_THR_DAMP 0.6414, ATT_A2 8.064, ATT_A4 2.572, ATT_FILT_W 4.5, HGT_FOLLOW_K 0.9486
+    # against 1.06 x); with the pitch limit below 1.046, 65 of 66. The first set:
+    # TECS_TCONST 0.2738, TECS_PTCH_DAMP 2.276, TECS_THR_DAMP 0.6414, ATT_A2 8.064, ATT_A4
+    # 2.572, ATT_FILT_W 4.5, HGT_FOLLOW_K 0.9486
     "tecs": {"TECS_TCONST": 0.3463, "TECS_PTCH_DAMP": 0.8331, "TECS_THR_DAMP": 0.4981,
              "ATT_A2": 2.899, "ATT_A4": 11.20, "ATT_FILT_W": 10.33, "HGT_FOLLOW_K": 0.8977,
              "TECS_SPDWGHT": 0.0, "HGT_CLR_K": 1.5},
@@ -87,9 +102,19 @@ HONEST_GAINS["ndoab-preview"] = {
 # 21 the same); median RMSE +0.008 m at level 5 head seas, +0.029 m at level 6. It rides out
 # the level-5 gust of seed 4 at 617 s (docs/preview.md); the level-7 tail gusts of 14-17 m/s
 # in 3 s, with the engine at its limit, it does not
+# Since paper-notes 49 every lift law flies it, with the pitch limit ATT_PMAX 20 deg
+# (ArduPlane's PTCH_LIM_MAX_DEG default): the two together let the searches' faster sets
+# (48) complete their validation flights: seeds 2000-2005, 11 cells, ndoab-lift / bs-lift /
+# pid-lift / tecs 66 / 66 / 66 / 65 of 66 at a validation cost of 0.758 / 0.719 / 0.785 /
+# 1.046, against 0.920 / 0.978 / 1.506 / 1.523 for the sets before (without either); the
+# protection alone: 61-63 of 66. Not ndoab-preview's pitch limit (its own study,
+# docs/preview.md, was flown without it)
 ENVELOPE_PROTECTION: dict[str, float] = {"FS_ENVL_ENABLE": 1.0, "FS_ASPD_MIN": 20.0}
-for _law in ("tecs", "ndoab-preview"):
+PITCH_LIMIT: dict[str, float] = {"ATT_PMAX": 20.0}
+for _law in ("ndoab-lift", "bs-lift", "pid-lift", "tecs", "ndoab-preview"):
     HONEST_GAINS[_law] = HONEST_GAINS[_law] | ENVELOPE_PROTECTION
+for _law in ("ndoab-lift", "bs-lift", "pid-lift", "tecs"):
+    HONEST_GAINS[_law] = HONEST_GAINS[_law] | PITCH_LIMIT
 # The paper's thrust-channel laws keep their paper gains (no set flies them on the 26 N engine:
 # docs/paper-notes.md 32) but get the clearance margin their error needs: HGT_CLR_K 6, and 10
 # for pid (docs/paper-notes.md 44), each law's smallest of 5 / 6 / 8 / 10 by the rule above
