@@ -19,11 +19,11 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # H_MIN 5 m, levels 4-6, headings 180 / 90 / 0, seeds 1000-1007, 300 s) all kept 0.5 m
     # above H_MIN (docs/paper-notes.md 35; tecs's below). Chosen again with the sets of 49
     # (docs/results/hgt-clr-k/honest-plant-lift-laws-49.json, 1.25-3): ndoab-lift 1.75
-    # (1.5: 5.13 m at level 4), bs-lift 1.5 (1.25: 5.29 m; at level 6 seed 1003 stalls at
+    # (1.5: 5.37 m at level 4), bs-lift 1.5 (1.25: 5.18 m; at level 6 seed 1003 stalls at
     # every k), pid-lift 1.5 (1.25: 5.21 m), tecs 1.5 (1.25: 5.22 m)
     # ATT_AMAX stays the envelope's 12 deg (the tuner's 12.99 flew its 300 s flights, but
     # gusts then carry alpha past the stall limit more often on the study's long ones)
-    # ATT_FILT_W 6 (until paper-notes 49, which flies the search's 16.34: below) and
+    # ATT_FILT_W 6 (until paper-notes 49, which flies the search's 10.51: below) and
     # ATT_AMAX 11 (the tuner's 4.315 and 12) and the NDO gust fade
     # LIFT_GUST_LO/HI 1.8/2.4 m/s: a hand sweep with the gust floor on, seeds 1000-1011,
     # 708 s (docs/paper-notes.md 41). At level 7 (headings 135 / 90 / 0) with the fade's
@@ -36,12 +36,14 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # headings 180 / 135 / 90 / 0: 1.8-2.4 the lowest median in 6 of the 11 cells and within
     # 0.01 x of the lowest in the rest (level 5 0.72-0.83 x as without the fade; level 6
     # 0.75-0.88 x against 0.80-0.93 x)
-    # The six gains of LIFT_K1 .. HGT_FOLLOW_K: the third search's (docs/results/tuning/
-    # ndoab-lift-round3.json) with the pitch limit and envelope protection below
-    # (docs/paper-notes.md 49); the set before, the first search's with ATT_FILT_W 6:
-    # LIFT_K1 0.5723, LIFT_K3 6.249, ATT_A2 3.239, ATT_A4 16.1, HGT_FOLLOW_K 0.3686
-    "ndoab-lift": {"LIFT_K1": 3.695, "LIFT_K3": 3.358, "ATT_A2": 6.305, "ATT_A4": 4.964,
-                   "ATT_FILT_W": 16.34, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.6565,
+    # The six gains of LIFT_K1 .. HGT_FOLLOW_K (docs/paper-notes.md 49): of the third
+    # search's six best (docs/results/tuning/ndoab-lift-round3.json), with the pitch limit
+    # and envelope protection below, the lowest validation cost of those that pass the
+    # done-when's 708 s test on seeds 2000-2007 (lift-laws-708s-validation-49.json). The set
+    # before, the first search's with ATT_FILT_W 6: LIFT_K1 0.5723, LIFT_K3 6.249, ATT_A2
+    # 3.239, ATT_A4 16.1, HGT_FOLLOW_K 0.3686
+    "ndoab-lift": {"LIFT_K1": 2.004, "LIFT_K3": 6.337, "ATT_A2": 5.002, "ATT_A4": 5.675,
+                   "ATT_FILT_W": 10.51, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.5906,
                    "HGT_CLR_K": 1.75, "LIFT_GUST_LO": 1.8, "LIFT_GUST_HI": 2.4},
     # bs-lift: ATT_FILT_W 6 (until 49) and ATT_AMAX 11 as ndoab-lift's (the tuner's 3.918
     # and 12), tried
@@ -50,13 +52,14 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # 0.95-1.00 x, level 7 0.92 / 0.98 x against 1.00 / 1.05 x), the same 94 of 96
     # completed. pid-lift, tried the same way, was lower in 8 of 8 cells but completed one
     # flight fewer (a level-7 stall), so it keeps its set
-    # (paper-notes 49: bs-lift and pid-lift fly their second searches' sets, bs-lift-round2
-    # and pid-lift-round2.json, with the pitch limit and the protection. The sets before:
+    # (paper-notes 49: bs-lift and pid-lift fly of their second searches' six best,
+    # bs-lift-round2 and pid-lift-round2.json, the one chosen as ndoab-lift's, with the
+    # pitch limit and the protection. The sets before:
     # bs-lift LIFT_K1 0.6145, LIFT_K3 10.73, ATT_A2 11.78, ATT_A4 3.022, ATT_FILT_W 6,
     # HGT_FOLLOW_K 0.1675; pid-lift PIDL_KP 0.03032, PIDL_KI 0.001275, PIDL_KD 0.03112,
     # ATT_A2 2.788, ATT_A4 6.607, ATT_FILT_W 3.579, HGT_FOLLOW_K 0.7675)
-    "bs-lift": {"LIFT_K1": 3.202, "LIFT_K3": 3.241, "ATT_A2": 6.199, "ATT_A4": 4.406,
-                "ATT_FILT_W": 19.07, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.6737,
+    "bs-lift": {"LIFT_K1": 1.579, "LIFT_K3": 4.658, "ATT_A2": 3.481, "ATT_A4": 9.169,
+                "ATT_FILT_W": 13.54, "ATT_AMAX": 11.0, "HGT_FOLLOW_K": 0.5777,
                 "HGT_CLR_K": 1.5},
     "pid-lift": {"PIDL_KP": 0.08388, "PIDL_KI": 0.008351, "PIDL_KD": 0.05641, "ATT_A2": 6.149,
                  "ATT_A4": 5.302, "ATT_FILT_W": 13.57, "HGT_FOLLOW_K": 0.6169,
@@ -105,9 +108,11 @@ HONEST_GAINS["ndoab-preview"] = {
 # Since paper-notes 49 every lift law flies it, with the pitch limit ATT_PMAX 20 deg
 # (ArduPlane's PTCH_LIM_MAX_DEG default): the two together let the searches' faster sets
 # (48) complete their validation flights: seeds 2000-2005, 11 cells, ndoab-lift / bs-lift /
-# pid-lift / tecs 66 / 66 / 66 / 65 of 66 at a validation cost of 0.758 / 0.719 / 0.785 /
-# 1.046, against 0.920 / 0.978 / 1.506 / 1.523 for the sets before (without either); the
-# protection alone: 61-63 of 66. Not ndoab-preview's pitch limit (its own study,
+# pid-lift / tecs 66 / 66 / 66 / 65 of 66 at a validation cost of 0.759 / 0.737 / 0.785 /
+# 1.046 (the sets chosen), against 0.920 / 0.978 / 1.506 / 1.523 for the sets before
+# (without either); the protection alone 61-63 of 66, the pitch limit alone 65. No tecs set
+# passes the 708 s test (each loses 1-3 following-sea flights at level 7), so tecs flies
+# the lowest validation cost. Not ndoab-preview's pitch limit (its own study,
 # docs/preview.md, was flown without it)
 ENVELOPE_PROTECTION: dict[str, float] = {"FS_ENVL_ENABLE": 1.0, "FS_ASPD_MIN": 20.0}
 PITCH_LIMIT: dict[str, float] = {"ATT_PMAX": 20.0}
