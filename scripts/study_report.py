@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -32,13 +33,26 @@ Row = dict[str, Any]
 
 
 def load(out: Path) -> list[Row]:
-    rows: dict[str, Row] = {}
+    """The flights of a campaign's store: of a key's records the last (a re-flown error),
+    and of the keys of one case (law, level, conditions, seed, scenario and height mode:
+    the key but its parameter hash) the last stored, with a note on stderr. A store keeps
+    every flight it ever flew, so a campaign flown again into it with other gains would
+    otherwise be read beside the old one."""
+    rows: dict[str, tuple[int, Row]] = {}
     with open(out / "flights.jsonl") as f:
-        for line in f:
+        for n, line in enumerate(f):
             if line.strip():
                 r = json.loads(line)
-                rows[r["key"]] = r  # the last record of a key wins (a re-flown error)
-    return list(rows.values())
+                rows[r["key"]] = (n, r)
+    case: dict[tuple[str, str], tuple[int, Row]] = {}
+    for n, r in rows.values():
+        ident = (str(r["key"]).rsplit("-", 1)[0], str(r.get("height_mode", "follow")))
+        if ident not in case or n > case[ident][0]:
+            case[ident] = (n, r)
+    if len(case) < len(rows):
+        print(f"{out}: {len(rows) - len(case)} flights set aside, each replaced by a later "
+              "flight of the same case with other parameters", file=sys.stderr)
+    return [r for _, r in case.values()]
 
 
 def fmt(x: float | None, digits: int = 3) -> str:
