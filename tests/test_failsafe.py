@@ -28,10 +28,13 @@ from sitl_plant.faults import parse_faults
 
 M = mavlink
 PY = sys.executable
-ARMED = (("FS_RADAR_ENABLE", 1.0),)
+# the radar failsafe alone: the envelope protection, which the honest gains of the lift
+# laws arm (docs/paper-notes.md 49), off
+ENVL_OFF = (("FS_ENVL_ENABLE", 0.0),)
+ARMED = (("FS_RADAR_ENABLE", 1.0), *ENVL_OFF)
 SC = PaperScenario(duration_s=300.0)
 REALISTIC = FlightSpec(controller="ndoab-lift", preset="realistic", encounter="head",
-                       sea_level=5, scenario=SC)
+                       sea_level=5, scenario=SC, params=ENVL_OFF)
 
 
 def _onset(series: dict[str, np.ndarray]) -> float | None:
@@ -49,7 +52,7 @@ def test_a_silent_or_stuck_radar_is_flown_on_the_ins_up_to_the_failsafe_height(
     after the onset, the aircraft climbs on the INS to FS_CLIMB_HGT and completes, never
     below its clearance before the fault."""
     spec = REALISTIC.with_(faults=parse_faults([f"{kind}:200:30"]))
-    off = fly(spec.with_(params=(("HGT_FOLLOW_K", 1.0),)))
+    off = fly(spec.with_(params=(("HGT_FOLLOW_K", 1.0), *ENVL_OFF)))
     assert off.outcome.value in ("impact", "envelope")
     r = fly(spec.with_(params=ARMED))
     s, m = r.series, r.metrics()
@@ -79,7 +82,8 @@ def test_the_issues_dropout_flight_ends_on_the_ins_not_twenty_km_away() -> None:
     """`--radar-dropout 0.99` (issue 24): armed, the failsafe takes it at once and the
     flight completes near its height; unarmed it leaves the envelope."""
     spec = FlightSpec(controller="ndoab-lift", preset="realistic", encounter="head",
-                      sea_level=5, altimeter=AltimeterParams(dropout_prob=0.99))
+                      sea_level=5, altimeter=AltimeterParams(dropout_prob=0.99),
+                      params=ENVL_OFF)
     assert fly(spec).outcome.value != "completed"
     r = fly(spec.with_(params=ARMED))
     m = r.metrics()

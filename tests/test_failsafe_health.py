@@ -36,10 +36,14 @@ from seaskim.wire import DecodedSensors
 from sitl_plant.faults import parse_faults
 
 M = mavlink
-ARMED = (("FS_RADAR_ENABLE", 1.0),)
+# the radar failsafe alone: the envelope protection, which the honest gains of the lift
+# laws arm (docs/paper-notes.md 49), off
+ENVL_OFF = (("FS_ENVL_ENABLE", 0.0),)
+ARMED = (("FS_RADAR_ENABLE", 1.0), *ENVL_OFF)
 PAPER = FlightSpec(scenario=PaperScenario(duration_s=260.0))
 REALISTIC = FlightSpec(controller="ndoab-lift", preset="realistic", encounter="head",
-                       sea_level=5, scenario=PaperScenario(duration_s=260.0))
+                       sea_level=5, scenario=PaperScenario(duration_s=260.0),
+                       params=ENVL_OFF)
 
 
 # --- each fault kind, in a flight ----------------------------------------------------------
@@ -87,7 +91,7 @@ def test_an_ins_jump_in_mean_mode_is_flown_on_the_radar() -> None:
     paper-notes 41; 6.6 m with the gains before); armed, the INS failsafe begins within
     FS_RADAR_TIMEOUT and the height loop flies the radar: the clearance stays well above the
     unarmed flight's (12.35 m at seed 0)."""
-    mean = REALISTIC.with_(params=(("HGT_MODE", 1.0),))
+    mean = REALISTIC.with_(params=(("HGT_MODE", 1.0), *ENVL_OFF))
     spec = mean.with_(faults=parse_faults(["ins-jump:200:0"]))
     off = fly(spec).metrics()
     on = fly(spec.with_(params=(("HGT_MODE", 1.0), *ARMED))).metrics()
