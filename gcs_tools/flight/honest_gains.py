@@ -1,12 +1,14 @@
 """The gains each law flies on the honest plant (issue 22 item 1), and what the autopilot is
 told of that plant: its engine's thrust limit.
 
-:data:`HONEST_GAINS` are scripts/tune_honest.py's best of its tuning runs (differential
+:data:`HONEST_GAINS` come from scripts/tune_honest.py's tuning runs (differential
 evolution, seeds 1000-1001, docs/results/tuning/LAW.json; docs/paper-notes.md, "Gains for
-the honest plant"). A flight whose plant is not ideal (``HonestPlant.ideal`` false: the
-realistic preset's default) flies them over the law's defaults; ``--param`` overrides them
-in turn; the ideal plant (the paper preset, ``--ideal-plant``) keeps the defaults, so every
-flight of before is unchanged. The paper's thrust-channel laws keep their gains (with the
+the honest plant"); for the lift laws since paper-notes 49, of a search's six best the
+lowest validation cost that passes scripts/long_flight_check.py's 708 s test. A flight
+whose plant is not ideal (``HonestPlant.ideal`` false: the realistic preset's default)
+flies them over the law's defaults; ``--param`` overrides them in turn; the ideal plant
+(the paper preset, ``--ideal-plant``) keeps the defaults, so every flight of before is
+unchanged. The paper's thrust-channel laws keep their gains (with the
 26 N engine no gain set flies them: docs/paper-notes.md 32) and get only a clearance margin.
 """
 
