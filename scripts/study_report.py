@@ -38,21 +38,18 @@ def load(out: Path) -> list[Row]:
     the key but its parameter hash) the last stored, with a note on stderr. A store keeps
     every flight it ever flew, so a campaign flown again into it with other gains would
     otherwise be read beside the old one."""
-    rows: dict[str, tuple[int, Row]] = {}
+    case: dict[tuple[str, str], Row] = {}  # the file is in the order flown: the last wins
+    keys: set[str] = set()
     with open(out / "flights.jsonl") as f:
-        for n, line in enumerate(f):
+        for line in f:
             if line.strip():
                 r = json.loads(line)
-                rows[r["key"]] = (n, r)
-    case: dict[tuple[str, str], tuple[int, Row]] = {}
-    for n, r in rows.values():
-        ident = (str(r["key"]).rsplit("-", 1)[0], str(r.get("height_mode", "follow")))
-        if ident not in case or n > case[ident][0]:
-            case[ident] = (n, r)
-    if len(case) < len(rows):
-        print(f"{out}: {len(rows) - len(case)} flights set aside, each replaced by a later "
+                keys.add(r["key"])
+                case[(str(r["key"]).rsplit("-", 1)[0], str(r.get("height_mode", "follow")))] = r
+    if len(case) < len(keys):
+        print(f"{out}: {len(keys) - len(case)} flights set aside, each replaced by a later "
               "flight of the same case with other parameters", file=sys.stderr)
-    return [r for _, r in case.values()]
+    return list(case.values())
 
 
 def fmt(x: float | None, digits: int = 3) -> str:
