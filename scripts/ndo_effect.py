@@ -28,23 +28,29 @@ from autopilot.reference import PaperScenario
 from gcs_tools.experiments.stats import median_ci_ranks
 from gcs_tools.flight import FlightSpec, fly
 from gcs_tools.flight.honest_gains import HONEST_GAINS
-from sitl_plant.honest import bales_wind_m_s
+from sitl_plant.honest import THRUST_MAX_N, bales_wind_m_s
 
 GAINS = tuple(HONEST_GAINS["ndoab-lift"].items())
 LAWS = ("ndoab-lift", "bs-lift")
 CONDITIONS = ("waves alone (ideal plant)", "+ dispersion 10 %", "+ wind and Dryden gusts",
               "everything on")
 """Each disturbance on alone over the waves (the ideal plant), then all of them."""
+ENGINE = (("thrust_max_n", THRUST_MAX_N),)
+"""The airframe's engine limit, kept in every condition: it is the aircraft, not a
+disturbance, and the autopilot is told it (THR_MAX). Without it the ideal plant's engine is
+the paper's 800 N, and the envelope protection's full thrust flies the airframe into the sea
+in gusts (paper-notes 50)."""
 
 
 def overrides(cond: str, level: int) -> tuple[bool, tuple[tuple[str, Any], ...]]:
     """(ideal plant, the honest plant's settings over it) of a condition at a level."""
     if cond == CONDITIONS[0]:
-        return True, ()
+        return True, ENGINE
     if cond == CONDITIONS[1]:
-        return True, (("dispersion", 0.1),)
+        return True, (*ENGINE, ("dispersion", 0.1))
     if cond == CONDITIONS[2]:
-        return True, (("wind_u19_5_m_s", bales_wind_m_s(level)), ("turbulence", "dryden"))
+        return True, (*ENGINE, ("wind_u19_5_m_s", bales_wind_m_s(level)),
+                      ("turbulence", "dryden"))
     return False, ()
 
 
