@@ -128,9 +128,9 @@ def test_the_floor_keeps_a_level_7_beam_sea_flight_out_of_a_gust_stall(seed: int
     """Given ndoab-lift on the honest plant at level 7, beam seas (the 708 s paper scenario),
     when flown with the gust floor (the honest default) and without (SPD_GUST_K 0), then
     without it the flight ends in a gust stall and with it the flight completes, its airspeed
-    command at the 31 m/s cap for most of the hold (of seeds 1000-1011 at this heading, with
-    the gains of docs/paper-notes.md 49, 10 were lost without the floor and 4 with it; these
-    two are of the 6 it saved)."""
+    command at the law's honest cap (SPD_GUST_VMAX 32 m/s, docs/paper-notes.md 50) for most of
+    the hold (of seeds 1000-1011 at this heading, with the gains of docs/paper-notes.md 49, 10
+    were lost without the floor and 4 with it; these two are of the 6 it saved)."""
     base = dict(controller="ndoab-lift", preset="realistic", sea_state=7, heading_deg=90,
                 seed=seed)
     off = api.fly(**base, param=["SPD_GUST_K=0"])
@@ -140,7 +140,8 @@ def test_the_floor_keeps_a_level_7_beam_sea_flight_out_of_a_gust_stall(seed: int
     r = on.records
     v_cmd = (r["v_m_s"] + r["v_err_m_s"]).to_numpy()
     hold = r.index.to_numpy() >= 120.0
-    assert float(np.median(v_cmd[hold])) == pytest.approx(31.0, abs=0.01)
+    cap = HONEST_GAINS["ndoab-lift"]["SPD_GUST_VMAX"]
+    assert float(np.median(v_cmd[hold])) == pytest.approx(cap, abs=0.01)
 
 
 def test_ideal_plant_flight_keeps_cruise_speed() -> None:

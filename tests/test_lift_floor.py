@@ -91,14 +91,17 @@ def test_non_finite_and_huge_airspeeds_keep_the_command_finite() -> None:
 def test_a_weak_airframe_in_strong_gusts_keeps_its_clearance_with_the_floor() -> None:
     """Given ndoab-lift in clearance mode (h_cmd = H_MIN 5 m) at level 5, head seas, on seed
     1048, whose airframe has 27 % less lift for its weight than the model (docs/honest-seas.md),
-    when flown without the floor (the honest set) and with it, then without it the flight
-    comes below H_MIN (measured 2.75 m) and with it stays above (7.26 m)."""
+    when flown without the floor and with it, both at the gust floor's cap of 31 m/s the floor
+    was chosen with (docs/paper-notes.md 45), then without it the flight comes below H_MIN
+    (measured 4.90 m with paper-notes 49's gains) and with it stays above (7.77 m). The honest
+    set's cap of 32 m/s (paper-notes 50) alone keeps this flight at 6.65 m."""
     from autopilot.reference import PaperScenario
 
     def min_clearance(on: float) -> float:
         spec = FlightSpec(controller="ndoab-lift", preset="realistic", sea_level=5,
                           encounter="head", seed=1048, honest=(("heading_deg", 180.0),),
-                          params=(("HGT_MODE", 2.0), ("SPD_LIFT_ON", on)),
+                          params=(("HGT_MODE", 2.0), ("SPD_LIFT_ON", on),
+                                  ("SPD_GUST_VMAX", 31.0)),
                           scenario=PaperScenario(duration_s=300.0, final_h_m=5.0))
         m = fly(spec).metrics()
         assert m["outcome"].value == "completed"

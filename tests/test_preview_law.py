@@ -35,11 +35,13 @@ def test_registered_with_its_rows_and_the_lift_laws_gains() -> None:
     # every gain of ndoab-lift's tuned set, but its height-mode parameters (issue 22): the
     # preview law was tuned flying the whole radar height (HGT_FOLLOW_K at its default 1)
     # and not in clearance mode (HGT_CLR_K at its default)
-    # and not the gust fade and ATT_AMAX of paper-notes 41, the lift-margin floor of 46 nor
-    # the pitch limit of 49, chosen for ndoab-lift after the preview law's tuning (the
-    # preview law flies the fade, the floor and the limit off and ATT_AMAX's default)
+    # and not the gust fade and ATT_AMAX of paper-notes 41, the lift-margin floor of 46, the
+    # pitch limit of 49 nor the gust floor's cap of 50, chosen for ndoab-lift after the
+    # preview law's tuning (the preview law flies the fade, the floor and the limit off and
+    # ATT_AMAX's and SPD_GUST_VMAX's defaults)
     modes = {"HGT_FOLLOW_K", "HGT_CLR_K"}
-    later = {"LIFT_GUST_LO", "LIFT_GUST_HI", "ATT_AMAX", "SPD_LIFT_ON", "ATT_PMAX"}
+    later = {"LIFT_GUST_LO", "LIFT_GUST_HI", "ATT_AMAX", "SPD_LIFT_ON", "ATT_PMAX",
+             "SPD_GUST_VMAX"}
     assert (set(HONEST_GAINS["ndoab-lift"]) - modes - later
             <= set(HONEST_GAINS["ndoab-preview"]))
     assert not later & set(HONEST_GAINS["ndoab-preview"])

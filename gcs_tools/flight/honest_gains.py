@@ -170,6 +170,20 @@ for _law in ("ndoab-lift", "bs-lift", "pid-lift", "tecs", "ndoab-preview"):
 LIFT_FLOOR: dict[str, float] = {"SPD_LIFT_ON": 1.0}
 for _law in ("ndoab-lift", "bs-lift", "pid-lift", "tecs"):
     HONEST_GAINS[_law] = HONEST_GAINS[_law] | LIFT_FLOOR
+# The gust floor's cap (docs/paper-notes.md 50): SPD_GUST_VMAX per lift law, of 31 (the
+# default) / 32 / 33 m/s (34 is the envelope's top: half a flight at the cap would be outside
+# it), the fewest flights lost on the tuning seeds 1000-1031 at level 7 (708 s, headings
+# 135 / 90 / 0, 96 flights) among the caps that pass the 708 s test on seeds 2000-2007
+# (scripts/long_flight_check.py's rule); tecs passes it at none, so its fewest lost over
+# both. Lost at level 7 of 96 at 31 / 32 / 33: ndoab-lift 6 / 3 / 1 (33 fails the test: 1.01 x
+# the baseline in following seas), bs-lift 7 / 0 / 0 (32 fails: a level-5 stall), pid-lift
+# 4 / 0 / 0 (33 fails: a level-5 stall), tecs 3 / 0 / 0 and 2 / 2 / 1 of the test's 56.
+# The cap binds where 18 + 5 s > 31 m/s, s > 2.6 m/s: level 7, and gusty minutes of 5-6
+# (docs/results/tuning/gust-cap-50.json). Not ndoab-preview (its own study, docs/preview.md)
+GUST_CAP: dict[str, float] = {"ndoab-lift": 32.0, "bs-lift": 33.0, "pid-lift": 32.0,
+                              "tecs": 33.0}
+for _law, _vmax in GUST_CAP.items():
+    HONEST_GAINS[_law] = HONEST_GAINS[_law] | {"SPD_GUST_VMAX": _vmax}
 """Law -> parameter -> value, for the honest plant."""
 
 
