@@ -22,7 +22,10 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # above H_MIN (docs/paper-notes.md 35; tecs's below). Chosen again with the sets of 49
     # (docs/results/hgt-clr-k/honest-plant-lift-laws-49.json, 1.25-3): ndoab-lift 1.75
     # (1.5: 5.37 m at level 4), bs-lift 1.5 (1.25: 5.18 m; at level 6 seed 1003 stalls at
-    # every k), pid-lift 1.5 (1.25: 5.21 m), tecs 1.5 (1.25: 5.22 m)
+    # every k), pid-lift 1.5 (1.25: 5.21 m), tecs 1.5 (1.25: 5.22 m). And with the gust
+    # floor's caps of 50 (docs/results/hgt-clr-k/honest-plant-lift-laws-50.json): ndoab-lift
+    # 1.75 (1.5: 5.14 m; at level 6 seed 1003 stalls at every k), bs-lift 1.5 (1.25: 5.30 m),
+    # pid-lift 1.75 (1.5: 5.47 m), tecs 1.75 (1.5: 5.41 m)
     # ATT_AMAX stays the envelope's 12 deg (the tuner's 12.99 flew its 300 s flights, but
     # gusts then carry alpha past the stall limit more often on the study's long ones)
     # ATT_FILT_W 6 (until paper-notes 49, which flies the search's 10.51: below) and
@@ -65,7 +68,7 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
                 "HGT_CLR_K": 1.5},
     "pid-lift": {"PIDL_KP": 0.08388, "PIDL_KI": 0.008351, "PIDL_KD": 0.05641, "ATT_A2": 6.149,
                  "ATT_A4": 5.302, "ATT_FILT_W": 13.57, "HGT_FOLLOW_K": 0.6169,
-                 "HGT_CLR_K": 1.5},
+                 "HGT_CLR_K": 1.75},
     # tecs: TECS_SPDWGHT 0 (height priority: pitch holds the height, thrust the total energy;
     # AP_TECS's own setting without an airspeed sensor, and TECS_LAND_SPDWGT's for the
     # approach) and the envelope protection (FS_ENVL_ENABLE, FS_ASPD_MIN 20 m/s) over the
@@ -78,10 +81,11 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # weight 1 came below H_MIN in every cell; AP_TECS's underspeed protection (pitch for
     # speed only below 0.9 TASmin at full thrust) was tried with TASmin 21-23 m/s: at 15 m it
     # trades the height into the sea (level 6: 10-19 of 24 completed, the rest impacts).
-    # HGT_CLR_K 1.5: with the second search's set the smallest of 1.25 / 1.5 / 1.75 / 2 /
-    # 2.5 / 3 by the rule above (lowest 5.68 / 6.16 / 7.28 m at levels 4 / 5 / 6; 1.25:
-    # 5.22 m at level 4; docs/results/hgt-clr-k/honest-plant-tecs-round2.json). The first
-    # set needed 2 (1.5: 3.38 m; honest-plant-tecs.json)
+    # HGT_CLR_K 1.75 since 50 (top of the table). 1.5 before: with the second search's set
+    # the smallest of 1.25 / 1.5 / 1.75 / 2 / 2.5 / 3 by the rule above (lowest 5.68 / 6.16
+    # / 7.28 m at levels 4 / 5 / 6; 1.25: 5.22 m at level 4; docs/results/hgt-clr-k/
+    # honest-plant-tecs-round2.json). The first set needed 2 (1.5: 3.38 m;
+    # honest-plant-tecs.json)
     # The seven tuned gains: the second search (docs/paper-notes.md 48-49; docs/results/
     # tuning/tecs-round2.json), flown on the structure above (weight 0, the protection and
     # both floors). On the validation seeds 2000-2005 its cost is 1.523 against the first
@@ -91,7 +95,7 @@ HONEST_GAINS: dict[str, dict[str, float]] = {
     # 2.572, ATT_FILT_W 4.5, HGT_FOLLOW_K 0.9486
     "tecs": {"TECS_TCONST": 0.3463, "TECS_PTCH_DAMP": 0.8331, "TECS_THR_DAMP": 0.4981,
              "ATT_A2": 2.899, "ATT_A4": 11.20, "ATT_FILT_W": 10.33, "HGT_FOLLOW_K": 0.8977,
-             "TECS_SPDWGHT": 0.0, "HGT_CLR_K": 1.5},
+             "TECS_SPDWGHT": 0.0, "HGT_CLR_K": 1.75},
 }
 # ndoab-preview (issue 23): scripts/tune_preview.py, three rounds (docs/results/tuning/
 # ndoab-preview-round*.json; docs/preview.md): level 5, headings 180 and 0, seeds 1000-1001
