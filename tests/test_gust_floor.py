@@ -123,6 +123,18 @@ def test_on_for_the_attitude_laws_on_the_honest_plant_only() -> None:
                       sea_level=6).param_set()["SPD_GUST_K"] == 0.0
 
 
+def test_the_cap_is_each_lift_laws_own_on_the_honest_plant_only() -> None:
+    """Given paper-notes 50's caps, each lift law's honest flight commands at most its own
+    SPD_GUST_VMAX (ndoab-lift and pid-lift 32, bs-lift and tecs 33 m/s); ndoab-preview (its
+    own study) and the ideal plant keep the default 31 m/s."""
+    caps = {"ndoab-lift": 32.0, "bs-lift": 33.0, "pid-lift": 32.0, "tecs": 33.0,
+            "ndoab-preview": 31.0}
+    for law, cap in caps.items():
+        spec = FlightSpec(controller=law, preset="realistic", sea_level=7, encounter="head")
+        assert spec.param_set()["SPD_GUST_VMAX"] == cap
+        assert spec.with_(ideal_plant=True).param_set()["SPD_GUST_VMAX"] == 31.0
+
+
 @pytest.mark.parametrize("seed", [1004, 1007])
 def test_the_floor_keeps_a_level_7_beam_sea_flight_out_of_a_gust_stall(seed: int) -> None:
     """Given ndoab-lift on the honest plant at level 7, beam seas (the 708 s paper scenario),
